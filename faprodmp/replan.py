@@ -106,6 +106,11 @@ class ForceEventReplanner:
         Condition the already conditioned model (True) or the original one (False) at each event.
     record : bool, default False
         Keep the per-step expected and measured forces in ``history`` (costs time).
+    force_lowpass_hz : float, optional, Hz
+        Low-pass the measured force (first order, one control period per step) before comparing it
+        with the plan and conditioning on it. Default ``None``: use it as given. The expected force
+        of a K-basis model holds nothing faster than its basis spacing (:func:`basis_bandwidth_hz`),
+        so contact chatter above that rate only makes events fire on noise.
 
     Attributes
     ----------
@@ -118,7 +123,8 @@ class ForceEventReplanner:
 
     def __init__(self, model: FAProDMP, T=None, delta_n: float = 5.0, coverage: float = 0.5,
                  gamma_per_s: float = 20.0, t_mix_offset_s: float = 0.075, refractory_s: float = 0.2,
-                 force_noise=None, accumulate: bool = True, record: bool = False):
+                 force_noise=None, accumulate: bool = True, record: bool = False,
+                 force_lowpass_hz: float | None = None):
         if not isinstance(model, FAProDMP):
             raise ValueError(f"ForceEventReplanner needs an FAProDMP, got {type(model).__name__}")
         model._check_fitted()
@@ -143,6 +149,10 @@ class ForceEventReplanner:
         if not np.allclose(np.diff(T), dt, rtol=1e-6, atol=1e-12):
             raise ValueError("T must be uniformly spaced")
         self.T, self.dt = T, float(dt)
+        if force_lowpass_hz is not None and not force_lowpass_hz > 0:
+            raise ValueError(f"force_lowpass_hz must be > 0 Hz or None, got {force_lowpass_hz}")
+        self.force_lowpass_hz = None if force_lowpass_hz is None else float(force_lowpass_hz)
+        self._a = 1.0 if force_lowpass_hz is None else 1.0 - math.exp(-2.0 * math.pi * force_lowpass_hz * self.dt)
         self._precompute()
         self.reset()
 
@@ -182,6 +192,7 @@ class ForceEventReplanner:
         self.history: list[tuple] = []
         self._t_last = -math.inf
         self._dev = np.empty(self._F)
+        self._f = None  # low-passed force, N
 
     # ------------------------------------------------------------------ hot path
     def index(self, t: float) -> int:
@@ -196,6 +207,7 @@ class ForceEventReplanner:
         ----------
         t : float, s
         f_measured : ndarray, shape (n_force,), N
+            Measured force (low-passed here first when ``force_lowpass_hz`` is set).
         state : tuple (position (n_pos,) m, velocity (n_pos,) m/s), optional
             Current commanded (or actual) state, used as the new boundary condition at an event;
             default the plan's.
@@ -213,6 +225,12 @@ class ForceEventReplanner:
             k = 0
         elif k > self._last:
             k = self._last
+        if self._a < 1.0:
+            if self._f is None:
+                self._f = np.array(f_measured, dtype=float)
+            else:
+                self._f += self._a * (f_measured - self._f)
+            f_measured = self._f
         dev = self._dev
         np.subtract(self.forces[k], f_measured, out=dev)
         np.abs(dev, out=dev)
@@ -291,6 +309,15 @@ class ForceEventReplanner:
         m = self.model
         return m._with(weight_mean_=self._mu.copy(), weight_cov_=self._Sigma.copy(),
                        t0_=float(s0 * m.tau + m.delay), y0_=y0.copy(), yd0_=yd0.copy())
+
+
+def basis_bandwidth_hz(model) -> float:
+    """The rate one basis spacing resolves, Hz: ``(K - 1) / tau`` for centres evenly spaced in time.
+
+    A natural ``force_lowpass_hz`` for :class:`ForceEventReplanner`: the model's expected force
+    cannot follow anything faster.
+    """
+    return (model.n_basis - 1) / model.tau
 
 
 def _xi_scalar(delta: float, alpha: float) -> tuple[float, float, float, float]:

@@ -317,10 +317,11 @@ def _depth(pos, s_pos, s_mat) -> float:
 
 
 def _divergence(model, data) -> str | None:
-    for w in range(len(data.warning)):
-        if data.warning[w].number:
-            return f"MuJoCo warning {mujoco.mjtWarning(w).name}"
-    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+    # checked every step: one vectorised look at the warning counters, one sum for NaN/inf
+    counts = data.warning.number
+    if counts.any():
+        return f"MuJoCo warning {mujoco.mjtWarning(int(np.flatnonzero(counts)[0])).name}"
+    if not math.isfinite(float(data.qpos.sum()) + float(data.qvel.sum())):
         return "NaN in the state"
     return None
 

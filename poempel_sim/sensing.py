@@ -103,14 +103,19 @@ class ToolWrenchSensor:
         if self.compensate_weight and self.tool_mass_kg > 0.0:
             mg = self.tool_mass_kg * self.model.opt.gravity
             fw += mg
-            tw += np.cross(data.subtree_com[self.body_id] - p, mg)
+            tw += _cross3(data.subtree_com[self.body_id] - p, mg)
         if self.ref_site_id is not None:
             # moment about the reference point r: T_r = T_p + (p - r) x F
-            tw += np.cross(p - data.site_xpos[self.ref_site_id], fw)
+            tw += _cross3(p - data.site_xpos[self.ref_site_id], fw)
         Rb = _base_rotation(self.model, data, self.base_site_id)
         out[:3] = Rb.T @ fw
         out[3:] = Rb.T @ tw
         return out
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of two 3-vectors (np.cross's axis handling costs ~40 µs per call at 1 kHz)."""
+    return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
 
 
 class JointTorqueWrenchEstimator:

@@ -479,7 +479,7 @@ class ClickDetector:
 
     def update(self, t_s: float, latch_q_m, depth_m: float) -> int | None:
         """Feed one sample; returns the groove index if a click happened at this sample."""
-        q = float(np.mean(latch_q_m))
+        q = float(sum(latch_q_m)) / len(latch_q_m)  # np.mean of a few values, without its overhead
         self.q_f += self.alpha * (q - self.q_f)
         if self.q_f < -self.press * self.y:
             self.pressed = True

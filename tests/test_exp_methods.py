@@ -53,3 +53,36 @@ def test_method_draws_independent_of_subset():
     b = protocol.run_experiment("replay", "360077", 4, toy1d.run_episode, toy_socket_target,
                                 methods=("CIC", "ProMP"), **kw)
     assert a.rows["ProMP"] == b.rows["ProMP"]
+
+
+def test_contact_alignment_puts_every_contact_at_the_mean_phase(demos):
+    """The landmark warp maps each demo's first contact onto the mean normalised contact time."""
+    tc = [M.contact_time_s(d) for d in demos]
+    assert all(t is not None and 0 < t < d.duration_s for t, d in zip(tc, demos))
+    data = M.training_set(demos, align="contact")
+    uc = np.mean([t / d.duration_s for t, d in zip(tc, demos)])
+    u = data.T / data.T[-1]
+    for i, (d, t_c) in enumerate(zip(demos, tc)):
+        td = M._warp(d, u, t_c, uc)
+        assert M._warp(d, np.array([uc]), t_c, uc)[0] == pytest.approx(t_c, abs=1e-12)
+        assert td[0] == 0.0 and td[-1] == pytest.approx(d.duration_s, abs=1e-12)
+        assert np.all(np.diff(td) > 0)
+        # the resampled force at the grid point nearest the landmark is the demo's force there
+        k = int(np.argmin(np.abs(u - uc)))
+        ts = d.t_s - d.t_s[0]
+        np.testing.assert_allclose(data.forces[i, k], [np.interp(td[k], ts, d.wrench_n[:, j]) for j in range(3)],
+                                   atol=1e-12)
+        assert abs(td[k] - t_c) <= 1e-3
+        # start and end of each demo are kept
+        np.testing.assert_allclose(data.positions[i, 0], d.pos_m[0], atol=1e-12)
+        np.testing.assert_allclose(data.positions[i, -1], d.pos_m[-1], atol=1e-12)
+
+
+def test_duration_alignment_is_plain_normalisation(demos):
+    data = M.training_set(demos, align="duration")
+    d = demos[0]
+    u = data.T / data.T[-1]
+    ts = (d.t_s - d.t_s[0]) / d.duration_s
+    np.testing.assert_allclose(data.positions[0, :, 2], np.interp(u, ts, d.pos_m[:, 2]), atol=1e-12)
+    with pytest.raises(ValueError, match="align"):
+        M.training_set(demos, align="dtw")

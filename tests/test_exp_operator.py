@@ -73,7 +73,8 @@ def test_operator_draws_within_documented_ranges():
     for s in range(20):
         op = Operator(tg, np.random.default_rng(s), p)
         assert 0.05 <= op.reaction_s <= 0.10
-        assert 0.006 <= op.speed_m_s <= 0.010
+        assert 0.008 / 1.15 <= op.speed_m_s <= 0.008 / 0.85
+        assert op.speed_m_s * op.scale == pytest.approx(0.008)
         assert 0.85 <= op.scale <= 1.15
 
 

@@ -1,7 +1,7 @@
 """ForceEventReplanner: event condition, dim selection, blending, continuity, log."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 
 from faprodmp import FAProDMP, ForceEventReplanner
 from faprodmp.replan import select_dims
@@ -28,6 +28,8 @@ def model():
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(-20, 20), min_size=3, max_size=3), st.floats(0.1, 10))
 def test_event_fires_iff_l1_deviation_exceeds_delta(offsets, delta):
+    # the deviation is formed as |(f_plan + offset) - f_plan|, exact only to rounding of f_plan
+    assume(abs(np.abs(np.array(offsets)).sum() - delta) > 1e-9)
     rp = ForceEventReplanner(_MODEL, delta_n=delta, refractory_s=0.0)
     k = 400
     f = rp.forces[k] + np.array(offsets)
@@ -119,3 +121,47 @@ def test_replanner_with_d_ne_f_and_perturbed_state():
     w0 = rp._w[0]
     # at the event the pose is the blend of the old plan and the new one, which starts at the state
     np.testing.assert_allclose(p, (1 - w0) * old[:2] + w0 * state[0], atol=1e-12)
+
+
+def test_force_lowpass_is_the_first_order_step_response(model):
+    """A force step through the replanner's low-pass follows 1 - exp(-2π f t) per control period."""
+    f_hz = 3.0
+    rp = ForceEventReplanner(model, delta_n=1e9, force_lowpass_hz=f_hz, record=True)
+    k0 = 100
+    rp.step(rp.T[k0], rp.forces[k0])  # starts the filter at the plan's force
+    step = np.array([4.0, -2.0, 1.0])
+    for k in range(k0 + 1, k0 + 301):
+        rp.step(rp.T[k], rp.forces[k0] + step)
+    n = np.arange(1, 301)
+    expected = 1.0 - np.exp(-2.0 * np.pi * f_hz * rp.dt) ** n  # exact for the discretised filter
+    got = (rp._f - rp.forces[k0]) / step
+    np.testing.assert_allclose(got, expected[-1], rtol=1e-9)
+    # the continuous-time response at t = 300 ms agrees within the discretisation
+    assert abs(expected[-1] - (1.0 - np.exp(-2.0 * np.pi * f_hz * 0.3))) < 1e-12
+
+
+def test_force_lowpass_delays_events_on_a_spike(model):
+    """A one-step 50 N spike fires an unfiltered replanner, not one low-passed at 3 Hz.
+
+    The filter's own lag behind the plan's changing force sets the threshold: δ is the lag-only
+    deviation plus 4 N, more than the spike leaves after the filter: 3 dims × 50 N ·
+    (1 - exp(-2π·3 Hz·1 ms)) = 2.8 N.
+    """
+    ks = range(300, 500)
+    lagged = ForceEventReplanner(model, delta_n=1e9, force_lowpass_hz=3.0, record=True)
+    for k in ks:
+        lagged.step(lagged.T[k], lagged.forces[k])
+    lag = max(np.abs(e - np.asarray(m)).sum() for _, e, m in lagged.history)
+    delta = lag + 4.0
+    assert delta < 50.0
+    for lp, fires in ((None, True), (3.0, False)):
+        rp = ForceEventReplanner(model, delta_n=delta, force_lowpass_hz=lp)
+        fired = [rp.step(rp.T[k], rp.forces[k] + (50.0 if k == 400 else 0.0))[2] for k in ks]
+        assert any(fired) is fires
+
+
+def test_basis_bandwidth_is_one_spacing(model):
+    from faprodmp import basis_bandwidth_hz
+    assert basis_bandwidth_hz(model) == pytest.approx((model.n_basis - 1) / model.tau)
+    with pytest.raises(ValueError, match="force_lowpass_hz"):
+        ForceEventReplanner(model, force_lowpass_hz=0.0)

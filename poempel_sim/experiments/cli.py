@@ -78,6 +78,16 @@ def write_details(summaries: dict, runs: dict, path) -> Path:
                          f"{s['peak_force_n_mean']:.1f} / {s['peak_force_n_max']:.1f} | {s['n_replans_mean']:.1f} |")
     lines.append("")
     for e, r in runs.items():
+        for m in ("CIC", "DMP"):
+            rows = [x for x in r.rows.get(m, []) if "drawn_demo_config" in x]
+            if not rows:
+                continue
+            match = [x for x in rows if x["drawn_demo_config"] == x["config"]]
+            other = [x for x in rows if x["drawn_demo_config"] != x["config"]]
+            lines.append(f"- {protocol.EXPERIMENT_TITLES[e]}, {m}: seated {sum(x['success'] for x in match)}/"
+                         f"{len(match)} with a demonstration of the test setup drawn, "
+                         f"{sum(x['success'] for x in other)}/{len(other)} with one of another setup.")
+    for e, r in runs.items():
         peaks = [d.episode.peak_force_n for d in r.demos]
         lines.append(f"- {protocol.EXPERIMENT_TITLES[e]}: {len(r.demos)} demonstrations kept (all seated in the "
                      f"target groove), {r.extras.get('demos_discarded', 0)} discarded attempts; demonstration "

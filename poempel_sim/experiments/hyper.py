@@ -3,27 +3,39 @@
 Nothing here is tuned per variant, and no test execution was used to choose a value.
 
 * Primitive settings: the authors' (REFERENCE §8: K = 20, α = 25, α_x = 2, bw = 2).
-* Replanning: γ = 20 /s, t_mix = t + 75 ms, refractory 0.2 s and 50 % coverage from the 1-D study
-  (REFERENCE §10). Its δ and force observation noise were validated on *demonstration setups only*:
-  each setup's model trained on that setup's demonstrations of the Table I seed, 3 validation
-  executions with seeds 5000+i (never the Table I executions), success read from the simulator:
+* Replanning: γ = 20 /s, t_mix = t + 75 ms, refractory 0.2 s, 50 % coverage, δ = 5 N and force
+  observation noise (2 N)², all as the 1-D study found them (REFERENCE §10); each event conditions
+  the learned distribution (not the one conditioned by earlier events) on the latest force, from
+  the current state (``accumulate = False``); and the measured force
+  low-passed at the model's basis bandwidth (K − 1)/τ before the replanner compares it with the plan
+  (``force_lowpass = "basis"``, about 3.5 Hz on a 5.5 s plan): the expected force of a K = 20 model
+  holds nothing faster, while the scene's squeezed ridge stick-slips with 5–15 N of chatter at tens
+  of hertz. Chosen on validation runs only (:mod:`.validation`), FA-ProDMP successes:
 
-  ============================  ==================  ===================  ======================
-  (δ, noise)                    soft 3A0077 on its  firm CA0077 on its   soft 3A0077 on exp. 2's
-                                own 7 demos         own 7 demos          7 soft + 7 firm demos
-  ============================  ==================  ===================  ======================
-  5 N, (2 N)² (REFERENCE §10)   3/3                 0/3                  3/3
-  10 N, (10 N)²                 3/3                 3/3                  3/3
-  ============================  ==================  ===================  ======================
+  ==============================  ======================  ==========================================
+  (δ, noise, low-pass)            demonstration setups    held-out seeds 1000 + 1001: exp. 2 / exp. 3
+                                  (5 cases × 7 runs)      / row 4
+  ==============================  ======================  ==========================================
+  5 N, (2 N)², basis, each event  35/35                   12/14 / 0/28 / 0/14  -> 47 in all
+  from the prior  (chosen)
+  5 N, (2 N)², basis, accumulated 33/35 (firm, own: 5/7)  13/14 / 0/28 / 0/14  -> 46
+  10 N, (10 N)², basis, accum.    35/35                   5/14 / 0/28 / 0/14   -> 40
+  10 N, (10 N)², none, accum.     35/35                   9/14 / 0/28 / 0/14   -> 44
+  ==============================  ======================  ==========================================
 
-  (2 N)² is also what the demonstrations' own force residual around a K = 20 fit gives along the
-  axis (4.1–4.3 N²), but the scene's squeezed ridge stick-slips with 5–15 N of chatter, far more
-  than the 1-D model's; on an earlier version of the scene the REFERENCE setting ran away on the
-  soft setup too (an event every refractory period from contact on, ever deeper commands, 0/3),
-  where (δ 10 N, (5 N)²) and (δ 10 N, (10 N)²) gave 3/3 and (δ 15 N, (5 N)²) 0/3. Frozen:
-  δ = 10 N, noise (10 N)². History, for honesty: a first Table I run with the REFERENCE setting
-  (FA-ProDMP 0/7 on demonstration replay, the runaway above) prompted this validation; the value was
-  then chosen on the validation alone and has not been changed after any later Table I result.
+  Rule: the most validation successes in all. The demonstration-setup cases train and run on one
+  setup (no adaptation); the held-out runs are the protocols of experiments 2, 3 and row 4 with other
+  root seeds than Table I and the sweep (seed 0), so other demonstrations and executions.
+  History, for honesty: the first version ran on the raw force with (δ 10 N, (10 N)²), chosen on the
+  demonstration-setup cases alone because the REFERENCE setting ran away on the raw chatter; its
+  events moved the command by 0.1–0.3 mm and it seated the firm plug 0/7 in Table I. The low-pass,
+  the operator's single tempo and the contact alignment of the training set (:mod:`.methods`) were
+  then added for the reasons given where they are defined. While they were being developed,
+  Table I (seed 0) was also run with the first two candidates (6/7 and 1/7 on experiment 2), before
+  the held-out validation existed; the rule above was then fixed and applied to the validation runs.
+  The chosen setting, added as the last candidate after the others' held-out runs (row 4 failed
+  with all of them and the accumulated conditioning collapses after the first event), had not been
+  run on Table I when it was chosen.
 * ProMP and ProDMP execute their mean (``baseline_execution = "mean"``), as FA-ProDMP does: the
   comparison is between the prior mean and the force-conditioned mean ("mode averaging").
 """
@@ -46,7 +58,7 @@ class MethodHyperParams:
     """Phase decay α_x."""
     bandwidth: float = 2.0
     """Basis bandwidth factor bw."""
-    delta_n: float = 10.0
+    delta_n: float = 5.0
     """Event threshold δ on the L1 deviation of the measured from the expected force, N."""
     coverage: float = 0.5
     """Fraction of the total deviation the conditioned force dims must cover."""
@@ -56,8 +68,17 @@ class MethodHyperParams:
     """t_mix = t_event + this, s."""
     refractory_s: float = 0.2
     """Minimum time between two replanning events, s."""
-    force_noise_n2: float = 100.0
-    """Observation noise of the force conditioning, N² ((10 N)²)."""
+    force_noise_n2: float = 4.0
+    """Observation noise of the force conditioning, N² ((2 N)²)."""
+    accumulate: bool = False
+    """Each event conditions the already conditioned model (True) or the prior (False, chosen on
+    validation: every event then conditions the learned distribution on the latest measured force,
+    from the current state)."""
+    force_lowpass: str = "basis"
+    """What the replanner low-passes the measured force with before comparing it with the plan:
+    ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``
+    (:func:`faprodmp.basis_bandwidth_hz`, about 3.5 Hz on a 5.5 s plan), since the expected force
+    holds nothing faster; ``"none"`` -- the sensor's force as it comes."""
     position_floor_m2: float = 1e-8
     """Covariance floor of positions, m² ((0.1 mm)²)."""
     force_floor_n2: float = 1e-2

@@ -54,18 +54,56 @@ class TrainingSet:
     quat: np.ndarray
 
 
-def training_set(demos: list[Demonstration], dt_s: float = DT_S) -> TrainingSet:
-    """Resample every demonstration onto the grid of the mean duration by normalised time."""
+#: Contact landmark of the time alignment: the first time the measured force magnitude exceeds this, N
+#: (the sensor's noise is 0.5 N per channel before its 30 Hz low-pass).
+CONTACT_LANDMARK_N = 2.0
+
+
+def contact_time_s(d: Demonstration, threshold_n: float = CONTACT_LANDMARK_N) -> float | None:
+    """Time from the start of ``d`` at which |force| first exceeds ``threshold_n``, s (None: never)."""
+    over = np.flatnonzero(np.linalg.norm(d.wrench_n[:, :3], axis=1) > threshold_n)
+    return float(d.t_s[over[0]] - d.t_s[0]) if len(over) else None
+
+
+def _warp(d: Demonstration, u: np.ndarray, t_contact: float | None, u_contact: float | None) -> np.ndarray:
+    """Each grid phase ``u`` (in [0, 1] of the common duration) mapped to the demo's own time, s."""
+    if t_contact is None or u_contact is None:
+        return u * d.duration_s
+    return np.where(u <= u_contact, u / u_contact * t_contact,
+                    t_contact + (u - u_contact) / (1.0 - u_contact) * (d.duration_s - t_contact))
+
+
+def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "contact") -> TrainingSet:
+    """Every demonstration on the grid of the mean duration.
+
+    ``align="contact"`` (the default) warps time piecewise linearly with one landmark, the first
+    contact (:func:`contact_time_s`): each demonstration's time before contact is stretched to the
+    mean time before contact, and its time after contact to the mean time after. ``align="duration"``
+    normalises by the whole duration only, as the authors resample every demonstration to one length.
+    Why the landmark: the operator's timing varies ±15 % over a 2-3 s approach, so with duration
+    normalisation alone contact falls at normalised times ±0.3 s apart, and across demonstrations the
+    force at a given time then tells more about *when* contact happened than about how hard the part
+    was to push (REFERENCE §10, "timing shifts matter"). The landmark is read from the measured force,
+    which every method sees; without a contact in every demonstration it falls back to durations.
+    """
     if len(demos) < 1:
         raise ValueError("need at least one demonstration")
+    if align not in ("contact", "duration"):
+        raise ValueError(f"align must be 'contact' or 'duration', got {align!r}")
     duration = float(np.mean([d.duration_s for d in demos]))
     T = np.arange(int(round(duration / dt_s)) + 1) * dt_s
     u = T / T[-1]
+    tc = [contact_time_s(d) for d in demos] if align == "contact" else [None]
+    if any(t is None for t in tc):
+        tc, uc = [None] * len(demos), None
+    else:
+        uc = float(np.mean([t / d.duration_s for t, d in zip(tc, demos)]))
     P, F = [], []
-    for d in demos:
-        ud = (d.t_s - d.t_s[0]) / max(d.duration_s, dt_s)
-        P.append(np.column_stack([np.interp(u, ud, d.pos_m[:, j]) for j in range(3)]))
-        F.append(np.column_stack([np.interp(u, ud, d.wrench_n[:, j]) for j in range(3)]))
+    for d, t_c in zip(demos, tc):
+        td = _warp(d, u, t_c, uc)
+        ts = d.t_s - d.t_s[0]
+        P.append(np.column_stack([np.interp(td, ts, d.pos_m[:, j]) for j in range(3)]))
+        F.append(np.column_stack([np.interp(td, ts, d.wrench_n[:, j]) for j in range(3)]))
     q = np.asarray(demos[0].quat[-1], float)
     return TrainingSet(T, np.stack(P), np.stack(F), q / np.linalg.norm(q))
 
@@ -147,9 +185,13 @@ def fit_model(method: str, data: TrainingSet, hp: MethodHyperParams = HYPER):
 
 def make_replanner(model, T: np.ndarray, hp: MethodHyperParams = HYPER):
     """The force-event replanner with the frozen hyper-parameters."""
+    if hp.force_lowpass not in ("basis", "none"):
+        raise ValueError(f"force_lowpass must be 'basis' or 'none', got {hp.force_lowpass!r}")
+    lowpass = mp.basis_bandwidth_hz(model) if hp.force_lowpass == "basis" else None
     return mp.ForceEventReplanner(model, T=T, delta_n=hp.delta_n, coverage=hp.coverage,
                                   gamma_per_s=hp.gamma_per_s, t_mix_offset_s=hp.t_mix_offset_s,
-                                  refractory_s=hp.refractory_s, force_noise=hp.force_noise_n2)
+                                  refractory_s=hp.refractory_s, force_noise=hp.force_noise_n2,
+                                  force_lowpass_hz=lowpass, accumulate=hp.accumulate)
 
 
 def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: MethodHyperParams = HYPER,

@@ -62,6 +62,12 @@ def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment:
                             replan_times_s=[float(e.t) for e in events])
 
 
+def drawn_demo_fields(policy, demos) -> dict:
+    """The demonstration a CIC or DMP policy drew (index and its setup); empty for the others."""
+    i = getattr(policy, "info", {}).get("demo")
+    return {} if i is None else {"drawn_demo": int(i), "drawn_demo_config": demos[i].config}
+
+
 def summarize(rows: list[dict]) -> dict:
     """Aggregate execution dicts of one method and experiment.
 

@@ -8,8 +8,9 @@ demonstration it draws, from the generator it is given:
 * a timing scale, uniform in ``1 ± timing_jitter`` (±15 %), applied to every duration;
 * a path-noise via-point (Gaussian, ``path_noise_mm``) that bends the approach and vanishes at its
   ends, and a small residual misalignment (``align_noise_mm``) at the pre-insertion pose;
-* a pushing speed, uniform in ``push_speed_mm_s`` (6–10 mm/s), and a reaction delay, uniform in
-  ``reaction_s`` (50–100 ms, REFERENCE §10's gentle operator).
+* a reaction delay, uniform in ``reaction_s`` (50–100 ms, REFERENCE §10's gentle operator); its
+  pushing speed is ``push_speed_mm_s`` divided by the timing scale (7.0–9.4 mm/s): one tempo per
+  demonstration, so that a quicker demonstration is quicker throughout.
 
 It then
 
@@ -66,8 +67,12 @@ class OperatorParams:
     """Std of the mid-approach via-point offset, mm."""
     align_noise_mm: float = 0.3
     """Std of the residual lateral misalignment at the pre-insertion pose (per axis), mm."""
-    push_speed_mm_s: tuple = (6.0, 10.0)
-    """Range of the pushing speed of the command along the axis, mm/s."""
+    push_speed_mm_s: float = 8.0
+    """Nominal pushing speed of the command along the axis, mm/s; the demonstration's speed is this
+    divided by its timing scale. (An independent speed per demonstration, uniform in 6–10 mm/s,
+    was the first model: it shifts the push against the rest of the movement, so at one normalised
+    time the demonstrations of a soft and a firm plug overlap in commanded depth, and the
+    position-force correlation FA-ProDMP conditions through is smeared out.)"""
     reaction_s: tuple = (0.05, 0.10)
     """Range of the reaction delay between a click and the operator acting on it, s (REFERENCE §10:
     a gentle operator stops 50–100 ms after the click it feels)."""
@@ -200,7 +205,7 @@ class Operator:
         self.target = target
         self.dt_s = dt_s
         self.scale = 1.0 + rng.uniform(-p.timing_jitter, p.timing_jitter)
-        self.speed_m_s = rng.uniform(*p.push_speed_mm_s) * 1e-3
+        self.speed_m_s = p.push_speed_mm_s * 1e-3 / self.scale
         self.reaction_s = rng.uniform(*p.reaction_s)
         ax = target.axis
         self._via = rng.normal(0.0, p.path_noise_mm * 1e-3, 3)

@@ -61,7 +61,7 @@ from poempel_cad.config import Config, decode
 from . import methods as M
 from .geometry import SocketTarget
 from .hyper import HYPER, MethodHyperParams
-from .metrics import execution_metrics
+from .metrics import drawn_demo_fields, execution_metrics
 from .operator import Demonstration, Operator, OperatorParams, collect_demonstrations, record_demonstration
 
 EXPERIMENT = "power_plug"
@@ -269,7 +269,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
             ep = run_fn(high_cfg, policy, int(rng.integers(2**31)), duration_s=duration_s)
             row = execution_metrics(ep, policy, method=m, experiment=EXPERIMENT, seed=seed,
-                                    index=len(rows)).to_dict()
+                                    index=len(rows)).to_dict() | drawn_demo_fields(policy, demos)
             row["max_command_depth_mm"] = _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
             if keep_traces:

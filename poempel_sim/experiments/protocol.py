@@ -30,16 +30,19 @@ from poempel_cad.config import Config, decode
 
 from . import methods as M
 from .hyper import HYPER, MethodHyperParams
-from .metrics import execution_metrics
+from .metrics import drawn_demo_fields, execution_metrics
 from .operator import OperatorParams, collect_demonstrations
 
 #: Table I's base setup: level-3 plug (soft), four grooves 2.5 mm apart with the third as target (so
 #: pushing through to the fourth is a failure too), vertical socket in the middle of the grid.
 BASE_CONFIG = "3A0077"
 SOFT_LEVEL = 3
-#: Level C: on the scene the firm plug needs 25–35 N at the grooves against 15–25 N for level 3
-#: and about three times the spring wind-up (measured, 4000 N/m impedance).
-FIRM_LEVEL = 12
+#: Level F, the firmest: with the arm's 4000 N/m impedance the soft plug's demonstrations wind the
+#: spring up about 1 mm and the firm plug's 3-4 mm (13-19 N against 3-7 N while pushing, measured on
+#: the demonstrations). Level C (the first choice) gave its demonstrations only about 1 mm more
+#: command depth than the soft plug's, less than the ±15 % timing spread of the operator moves the
+#: command at a given phase, so the two kinds of demonstration barely differed in position.
+FIRM_LEVEL = 15
 POSITION_OFFSET_ROWS = 1
 #: Holders of the position experiment: plug tilted 30°, socket yawed 90° and tilted 30°, so the
 #: insertion axis is (0, −0.5, −0.866) and moving the socket along Y moves it along the axis too.
@@ -167,7 +170,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                 policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
                 ep = run_fn(test_cfg, policy, int(rng.integers(2**31)), duration_s=duration_s)
                 rows.append(execution_metrics(ep, policy, method=m, experiment=experiment, seed=seed,
-                                              index=len(rows)).to_dict())
+                                              index=len(rows)).to_dict() | drawn_demo_fields(policy, demos))
                 if keep_traces:
                     traces.append(_trace(ep, policy) | {"config": test_cfg})
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:

@@ -62,7 +62,7 @@ FAMILY_NAMES = ("vertical", "tilt 30° yaw 0°", "tilt 30° yaw 90°", "tilt 30�
 GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12))
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
-CODE_VERSION = 2
+CODE_VERSION = 3
 """Bump when a change of the experiment code changes results (part of the cache key)."""
 
 

@@ -1,0 +1,116 @@
+"""The validation that chose the replanner's δ and force noise, on demonstration setups only.
+
+Each validation case trains a model on demonstrations of the Table I seed and executes it on a
+setup it was trained on, with execution seeds ``5000 + i`` (never the Table I executions):
+
+========================  =========================================  ==================
+case                      demonstrations                             executed on
+========================  =========================================  ==================
+soft, own                 the 7 soft-plug demos of experiment 2      soft plug
+firm, own                 the 7 firm-plug demos of experiment 2      firm plug
+soft, mixed               all 14 demos of experiment 2               soft plug
+position a / b, own       the 7 demos of one socket position, exp 3  that position
+========================  =========================================  ==================
+
+None of them is a Table I test condition (experiment 2 tests the mixed model on the *firm* plug,
+experiment 3 the mixed model at both positions). These cases check that a setting does not break
+what the demonstrations show; they do not exercise adaptation.
+
+The adaptation itself is validated on **held-out seeds** (:func:`validate_heldout`): the protocols of
+experiments 2 and 3 and of row 4, run end to end with the root seeds :data:`VALIDATION_SEEDS`, so
+with other demonstrations and other executions than Table I (seed 0) and the sweep (seed 0 unless
+asked otherwise). The rule: the candidate with the most held-out FA-ProDMP successes, among those
+that pass every demonstration-setup case; ties go to the earlier candidate in :data:`CANDIDATES`
+(the REFERENCE setting first).
+
+Run: ``python -m poempel_sim.experiments.validation [N_EXEC [CANDIDATE ...]]`` for the
+demonstration-setup cases, ``... heldout SEED [CANDIDATE ...]`` for one held-out seed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import numpy as np
+
+from . import methods as M
+from . import protocol
+from .hyper import HYPER
+from .metrics import execution_metrics
+from .operator import OperatorParams, collect_demonstrations
+
+VALIDATION_SEEDS = (1000, 1001)
+HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
+CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis"),
+              "δ 10 N, (10 N)², basis low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="basis"),
+              "δ 10 N, (10 N)², no low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="none"),
+              "δ 5 N, (2 N)², basis low-pass, from the prior": dict(delta_n=5.0, force_noise_n2=4.0,
+                                                                   force_lowpass="basis", accumulate=False)}
+
+
+def _demos(experiment: str, seed: int, run_fn, target_fn) -> list[list]:
+    des = protocol.design(experiment, protocol.table_config(experiment))
+    demo_rng = np.random.default_rng(seed).spawn(1 + len(M.METHODS))[0]
+    return [collect_demonstrations(cfg, n, demo_rng, run_fn, target_fn, OperatorParams(), 20.0)
+            for cfg, n in des.train], [cfg for cfg, _ in des.train]
+
+
+def cases(run_fn, target_fn, seed: int = 0) -> list[tuple]:
+    """(name, demonstrations, executed setup) of every validation case."""
+    (soft, firm), (soft_cfg, firm_cfg) = _demos("force", seed, run_fn, target_fn)
+    (pa, pb), (a_cfg, b_cfg) = _demos("position", seed, run_fn, target_fn)
+    return [("soft, own", soft, soft_cfg), ("firm, own", firm, firm_cfg), ("soft, mixed", soft + firm, soft_cfg),
+            ("position a, own", pa, a_cfg), ("position b, own", pb, b_cfg)]
+
+
+def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDIDATES, out=sys.stdout) -> dict:
+    """Successes of FA-ProDMP per candidate setting and validation case."""
+    cs = cases(run_fn, target_fn, seed)
+    res = {}
+    for label, kw in candidates.items():
+        hp = dataclasses.replace(HYPER, **kw)
+        for name, demos, cfg in cs:
+            data = M.training_set(demos)
+            model = M.fit_model("FA-ProDMP", data, hp)
+            ok = 0
+            for i in range(n_exec):
+                pol = M.make_policy("FA-ProDMP", model, np.random.default_rng(5000 + i), hp, data=data)
+                ep = run_fn(cfg, pol, 5000 + i, duration_s=20.0)
+                ok += execution_metrics(ep, pol, method="FA-ProDMP", experiment="validation", seed=seed,
+                                        index=i).success
+            res[(label, name)] = ok
+            print(f"{label:34s} {name:18s} {ok}/{n_exec}", file=out, flush=True)
+    return res
+
+
+def validate_heldout(run_fn, target_fn, seed: int, candidates=CANDIDATES, out=sys.stdout) -> dict:
+    """FA-ProDMP successes per candidate and adaptation protocol, with root seed ``seed``."""
+    res = {}
+    for label, kw in candidates.items():
+        hp = dataclasses.replace(HYPER, **kw)
+        for e in HELDOUT_EXPERIMENTS:
+            r = protocol.run_experiment(e, protocol.table_config(e), seed, run_fn, target_fn,
+                                        methods=("FA-ProDMP",), hp=hp)
+            rows = r.rows["FA-ProDMP"]
+            res[(label, e)] = (sum(x["success"] for x in rows), len(rows))
+            print(f"{label:34s} seed {seed} {e:10s} {res[(label, e)][0]}/{res[(label, e)][1]}", file=out, flush=True)
+    return res
+
+
+def main(argv=None) -> None:
+    """``python -m poempel_sim.experiments.validation [N_EXEC [CANDIDATE ...]]``."""
+    from .backends import resolve
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "heldout":
+        chosen = {k: v for k, v in CANDIDATES.items() if not argv[2:] or any(a in k for a in argv[2:])}
+        be = resolve("mujoco")
+        validate_heldout(be.run_fn, be.target_fn, int(argv[1]), candidates=chosen)
+        return
+    n_exec = int(argv[0]) if argv else 3
+    chosen = {k: v for k, v in CANDIDATES.items() if not argv[1:] or any(a in k for a in argv[1:])}
+    be = resolve("mujoco")
+    validate(be.run_fn, be.target_fn, n_exec=n_exec, candidates=chosen)
+
+
+if __name__ == "__main__":
+    main()
