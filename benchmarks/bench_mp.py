@@ -94,6 +94,18 @@ def main(argv=None):
             step(t, F[k])
         step_t.append((time.perf_counter() - t0) / len(Tg))
     assert not rp.events
+    # the same with the force low-pass the experiments use (basis bandwidth)
+    from faprodmp import basis_bandwidth_hz
+    # (δ out of reach: the filtered force lags the plan, and only the monitoring is timed here)
+    rpl = ForceEventReplanner(model, delta_n=1e9, refractory_s=0.2, force_lowpass_hz=basis_bandwidth_hz(model))
+    step_lp_t = []
+    for _ in range(args.repeats):
+        rpl.reset()
+        step = rpl.step
+        t0 = time.perf_counter()
+        for k, t in enumerate(Tg):
+            step(t, F[k])
+        step_lp_t.append((time.perf_counter() - t0) / len(Tg))
 
     print(f"faprodmp benchmark: {len(Y)} demos x 1000 points, D=3, F=3, K=20, {args.repeats} repeats")
     _row("fit (10 demos, K=20)", fit_t, REFERENCE_S["fit"], TARGET_S["fit"])
@@ -101,6 +113,7 @@ def main(argv=None):
     _row("replanning event at t=0.75 s", ev_t, REFERENCE_S["event"], TARGET_S["event"])
     _row("replanning event at t=0 (1000 steps)", ev0_t, REFERENCE_S["event"], TARGET_S["event"])
     _row("per-step monitoring, no event", step_t, None, TARGET_S["step"])
+    _row("per-step monitoring, force low-pass on", step_lp_t, None, TARGET_S["step"])
 
 
 if __name__ == "__main__":

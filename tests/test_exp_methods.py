@@ -86,3 +86,12 @@ def test_duration_alignment_is_plain_normalisation(demos):
     np.testing.assert_allclose(data.positions[0, :, 2], np.interp(u, ts, d.pos_m[:, 2]), atol=1e-12)
     with pytest.raises(ValueError, match="align"):
         M.training_set(demos, align="dtw")
+
+
+def test_frozen_hyper_parameters_are_the_validated_choice():
+    """HYPER holds the values of the candidate the validation chose, and nothing else differs."""
+    import dataclasses
+    from poempel_sim.experiments.hyper import HYPER
+    from poempel_sim.experiments.validation import CANDIDATES, CHOSEN
+    assert dataclasses.replace(HYPER, **CANDIDATES[CHOSEN]) == HYPER
+    assert len(set(map(str, CANDIDATES.values()))) == len(CANDIDATES)

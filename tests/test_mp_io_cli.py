@@ -1,6 +1,5 @@
 """Demonstration I/O, model files and the ``poempel mp`` commands."""
 import json
-import shutil
 
 import numpy as np
 import pytest

@@ -58,7 +58,7 @@ def test_chosen_dims_cover_the_ratio_and_are_the_largest(dev, ratio):
 def test_event_conditions_chosen_dims_logs_and_blends(model):
     rp = ForceEventReplanner(model, delta_n=1.0, gamma_per_s=20.0, t_mix_offset_s=0.075,
                              force_noise=1e-3)
-    old_Y, old_Yd = rp.Y.copy(), rp.Yd.copy()
+    old_Y = rp.Y.copy()
     k = 450
     t = rp.T[k]
     f = rp.forces[k] + np.array([0.2, -0.3, -6.0])

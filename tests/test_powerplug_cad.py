@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from poempel_cad import checks, contact_spring as cs, powerplug as pp
+from poempel_cad import contact_spring as cs, powerplug as pp
 from poempel_cad.config import decode
 from poempel_cad.powerplug_params import EuroplugParams, SocketInsertParams
 

@@ -1,6 +1,5 @@
 """Power-plug task, simulation side: contact springs from the CAD, the builders and the slow rig."""
 import mujoco
-import numpy as np
 import pytest
 
 from poempel_cad import contact_spring as cs

@@ -2,8 +2,6 @@
 the exported folder loads from anywhere, the hull cache is hit, and the CLI commands behave."""
 from __future__ import annotations
 
-import os
-from pathlib import Path
 
 import mujoco
 import numpy as np

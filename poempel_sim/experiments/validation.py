@@ -40,6 +40,8 @@ from .metrics import execution_metrics
 from .operator import OperatorParams, collect_demonstrations
 
 VALIDATION_SEEDS = (1000, 1001)
+#: The candidate the rule chose (hyper.py's table): HYPER carries exactly these values.
+CHOSEN = "δ 5 N, (2 N)², basis low-pass, from the prior"
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
 CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis"),
               "δ 10 N, (10 N)², basis low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="basis"),
