@@ -103,12 +103,14 @@ def position_with_events(traces: dict, path, method: str = "FA-ProDMP") -> Path:
 
 
 def success_heatmap(variants: list, methods: list, rates: np.ndarray, path) -> Path:
-    """Success rate per variant (rows) and method (columns)."""
-    rates = np.asarray(rates, float)
+    """Success rate per variant (rows) and method (columns); NaN (no executions) is drawn grey."""
+    rates = np.ma.masked_invalid(np.asarray(rates, float))
     fig, ax = plt.subplots(figsize=(1.2 * len(methods) + 2, 0.22 * len(variants) + 1.5))
-    im = ax.imshow(rates, aspect="auto", cmap="RdYlGn", vmin=0, vmax=1, interpolation="nearest")
+    cmap = plt.get_cmap("RdYlGn").copy()
+    cmap.set_bad("0.8")
+    im = ax.imshow(rates, aspect="auto", cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
     ax.set_xticks(range(len(methods)), methods)
     ax.set_yticks(range(len(variants)), variants, fontsize=6)
     fig.colorbar(im, ax=ax, label="success rate")
-    ax.set_title("Success by variant (adaptation experiments)")
+    ax.set_title("Success by variant (adaptation experiments; grey: no demonstrations)")
     return _save(fig, path)

@@ -318,9 +318,10 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         r = []
         for m in methods:
             rr = [x for e in experiments for x in res.rows[(v, e)][m]]
-            r.append(sum(bool(x["success"]) for x in rr) / max(len(rr), 1))
+            # no executions (every task of the variant without demonstrations): no rate, not 0
+            r.append(sum(bool(x["success"]) for x in rr) / len(rr) if rr else float("nan"))
         rates.append(r)
-        csv_lines.append(v + "," + ",".join(f"{x:.3f}" for x in r))
+        csv_lines.append(v + "," + ",".join("" if np.isnan(x) else f"{x:.3f}" for x in r))
     paths["success_csv"] = atomic_write_text(out / "success_by_variant.csv", "\n".join(csv_lines) + "\n")
     paths["json"] = atomic_write_json(out / "sweep.json", {
         "variants": res.variants, "settings_digest": res.digest, "settings": asdict(settings),
