@@ -106,8 +106,7 @@ def success_heatmap(variants: list, methods: list, rates: np.ndarray, path) -> P
     """Success rate per variant (rows) and method (columns); NaN (no executions) is drawn grey."""
     rates = np.ma.masked_invalid(np.asarray(rates, float))
     fig, ax = plt.subplots(figsize=(1.2 * len(methods) + 2, 0.22 * len(variants) + 1.5))
-    cmap = plt.get_cmap("RdYlGn").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("RdYlGn").with_extremes(bad="0.8")
     im = ax.imshow(rates, aspect="auto", cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
     ax.set_xticks(range(len(methods)), methods)
     ax.set_yticks(range(len(variants)), variants, fontsize=6)
