@@ -15,9 +15,10 @@ FA-ProDMP  the mean of an FA-ProDMP over [positions; forces] trained on all demo
            closed loop by :class:`faprodmp.ForceEventReplanner` on the measured force
 =========  ==========================================================================================
 
-The probabilistic primitives are trained on demonstrations time-normalised to a common duration
-(their mean), on the 1 kHz grid of that duration, as the authors resample every demonstration to
-a common length. Every plan holds its last command for ``settle_s`` and then ends the episode.
+The probabilistic primitives are trained on demonstrations brought to a common duration (their
+mean), on the 1 kHz grid of that duration, as the authors resample every demonstration to a common
+length, with one landmark: every first contact falls at the mean normalised contact time
+(:func:`training_set`). Every plan holds its last command for ``settle_s`` and then ends the episode.
 """
 from __future__ import annotations
 
@@ -84,7 +85,8 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
     normalisation alone contact falls at normalised times ±0.3 s apart, and across demonstrations the
     force at a given time then tells more about *when* contact happened than about how hard the part
     was to push (REFERENCE §10, "timing shifts matter"). The landmark is read from the measured force,
-    which every method sees; without a contact in every demonstration it falls back to durations.
+    which every method sees; unless every demonstration has a contact after its start and before its
+    end, it falls back to durations.
     """
     if len(demos) < 1:
         raise ValueError("need at least one demonstration")
@@ -93,8 +95,8 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
     duration = float(np.mean([d.duration_s for d in demos]))
     T = np.arange(int(round(duration / dt_s)) + 1) * dt_s
     u = T / T[-1]
-    tc = [contact_time_s(d) for d in demos] if align == "contact" else [None]
-    if any(t is None for t in tc):
+    tc = [contact_time_s(d) for d in demos] if align == "contact" else [None] * len(demos)
+    if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
         tc, uc = [None] * len(demos), None
     else:
         uc = float(np.mean([t / d.duration_s for t, d in zip(tc, demos)]))

@@ -99,17 +99,28 @@ def validate_heldout(run_fn, target_fn, seed: int, candidates=CANDIDATES, out=sy
     return res
 
 
+def _pick(names: list) -> dict:
+    chosen = {k: v for k, v in CANDIDATES.items() if not names or any(a in k for a in names)}
+    if not chosen:
+        raise SystemExit(f"no candidate matches {' '.join(names)!r}; candidates: {'; '.join(CANDIDATES)}")
+    return chosen
+
+
 def main(argv=None) -> None:
     """``python -m poempel_sim.experiments.validation [N_EXEC [CANDIDATE ...]]``."""
     from .backends import resolve
     argv = sys.argv[1:] if argv is None else argv
+    numbers = argv[1:2] if argv and argv[0] == "heldout" else argv[:1]
+    if not all(a.isdigit() for a in numbers) or (argv[:1] == ["heldout"] and not numbers):
+        raise SystemExit("usage: python -m poempel_sim.experiments.validation [N_EXEC [CANDIDATE ...]] | "
+                         "heldout SEED [CANDIDATE ...]  (N_EXEC and SEED are whole numbers)")
     if argv and argv[0] == "heldout":
-        chosen = {k: v for k, v in CANDIDATES.items() if not argv[2:] or any(a in k for a in argv[2:])}
+        chosen = _pick(argv[2:])
         be = resolve("mujoco")
         validate_heldout(be.run_fn, be.target_fn, int(argv[1]), candidates=chosen)
         return
     n_exec = int(argv[0]) if argv else 3
-    chosen = {k: v for k, v in CANDIDATES.items() if not argv[1:] or any(a in k for a in argv[1:])}
+    chosen = _pick(argv[1:])
     be = resolve("mujoco")
     validate(be.run_fn, be.target_fn, n_exec=n_exec, candidates=chosen)
 
