@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from faprodmp import FAProDMP, ForceEventReplanner, load_demos
+from faprodmp import FAProDMP, ForceEventReplanner, basis_bandwidth_hz, load_demos
 
 DEFAULT_DEMOS = Path(__file__).resolve().parents[2] / "shared" / "data" / "fa-prodmp-demos"
 REFERENCE_S = {"fit": 31.0, "event": 22e-3, "conditioning": 20e-3}  # authors' PyTorch, one thread
@@ -35,6 +35,19 @@ def _row(name, samples, ref=None, target=None):
     if target is not None:
         txt += f"  | target <= {target * scale:g} {unit}: {'OK' if med <= target else 'MISSED'}"
     print(txt)
+
+
+def _monitoring_times(rp, Tg, F, repeats: int) -> list:
+    """Seconds per step of ``rp.step`` fed with the plan's own forces, one value per repeat."""
+    out = []
+    for _ in range(repeats):
+        rp.reset()
+        step = rp.step
+        t0 = time.perf_counter()
+        for k, t in enumerate(Tg):
+            step(t, F[k])
+        out.append((time.perf_counter() - t0) / len(Tg))
+    return out
 
 
 def main(argv=None):
@@ -85,27 +98,12 @@ def main(argv=None):
     rp.reset()
     F = rp.forces.copy()
     Tg = rp.T.tolist()
-    step_t = []
-    for _ in range(args.repeats):
-        rp.reset()
-        step = rp.step
-        t0 = time.perf_counter()
-        for k, t in enumerate(Tg):
-            step(t, F[k])
-        step_t.append((time.perf_counter() - t0) / len(Tg))
+    step_t = _monitoring_times(rp, Tg, F, args.repeats)
     assert not rp.events
-    # the same with the force low-pass the experiments use (basis bandwidth)
-    from faprodmp import basis_bandwidth_hz
-    # (δ out of reach: the filtered force lags the plan, and only the monitoring is timed here)
+    # the same with the force low-pass the experiments use (basis bandwidth); δ out of reach, since
+    # the filtered force lags the plan and only the monitoring is timed here
     rpl = ForceEventReplanner(model, delta_n=1e9, refractory_s=0.2, force_lowpass_hz=basis_bandwidth_hz(model))
-    step_lp_t = []
-    for _ in range(args.repeats):
-        rpl.reset()
-        step = rpl.step
-        t0 = time.perf_counter()
-        for k, t in enumerate(Tg):
-            step(t, F[k])
-        step_lp_t.append((time.perf_counter() - t0) / len(Tg))
+    step_lp_t = _monitoring_times(rpl, Tg, F, args.repeats)
 
     print(f"faprodmp benchmark: {len(Y)} demos x 1000 points, D=3, F=3, K=20, {args.repeats} repeats")
     _row("fit (10 demos, K=20)", fit_t, REFERENCE_S["fit"], TARGET_S["fit"])
