@@ -95,3 +95,12 @@ def test_frozen_hyper_parameters_are_the_validated_choice():
     from poempel_sim.experiments.validation import CANDIDATES, CHOSEN
     assert dataclasses.replace(HYPER, **CANDIDATES[CHOSEN]) == HYPER
     assert len(set(map(str, CANDIDATES.values()))) == len(CANDIDATES)
+
+
+@pytest.mark.parametrize("argv", [["heldout"], ["heldout", "x"], ["abc"], ["3", "no-such-candidate"]])
+def test_validation_cli_bad_arguments_are_one_line(argv):
+    from poempel_sim.experiments.validation import main
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    msg = str(e.value)
+    assert "\n" not in msg and ("usage" in msg or "no candidate matches" in msg)
