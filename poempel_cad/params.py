@@ -277,7 +277,11 @@ class SocketHolderParams:
     dowel_press_clearance_mm: float = 0.05
     dowel_depth_mm: float = 6.0
     fan_width_mm: float = 20.0
-    fan_center_height_mm: float = 14.0
+    fan_center_height_mm: float = 46.0
+    # 46 mm, not the 14 mm of the first version: with the socket horizontal (tilt 90°) its axis is
+    # this high above the plate, and the plug holder's fan reaches 28 mm (its spot-face radius)
+    # below the plug axis. 46 mm leaves 18 mm, about 4σ of the operator's 4 mm path noise; at 14 mm
+    # every horizontal setup was refused (14 mm overlap with the grid plate).
     fan_face_radius_mm: float = 40.0
     fan_back_mm: float = 12.0
     socket_key_clearance_mm: float = 0.2

@@ -102,6 +102,22 @@ def compiled_scene(config: str | Config, decomposer: str = "exact", controller: 
     return _compiled(cfg.code, decomposer, controller)
 
 
+@functools.lru_cache(maxsize=64)
+def _start_q(code: str, decomposer: str, controller: str, start_pos_m: tuple) -> np.ndarray:
+    """Arm joints (rad) with ``plug_tcp`` at ``start_pos_m`` in the scene's tool orientation: the IK
+    solution seeded from the home keyframe. One line ValueError when it is out of reach."""
+    cs = compiled_scene(code, decomposer, controller)
+    data = mujoco.MjData(cs.model)
+    mujoco.mj_resetDataKeyframe(cs.model, data, cs.home_key)
+    q_home = data.qpos[P.arm_qpos_indices(cs.model)].copy()
+    try:
+        return P.solve_ik(cs.model, data, S.TCP_SITE, np.asarray(start_pos_m), cs.build.info.tcp_quat,
+                          q0=q_home, q_ref=q_home, max_iters=400)
+    except ValueError as e:
+        raise ValueError(f"configuration {code}: start pose {np.round(np.asarray(start_pos_m) * 1e3, 1)} mm "
+                         f"is out of reach ({e})") from None
+
+
 def _quat_of_mat(mat9, out) -> np.ndarray:
     mujoco.mju_mat2Quat(out, mat9)
     return out
@@ -110,8 +126,8 @@ def _quat_of_mat(mat9, out) -> np.ndarray:
 def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 0, *,
                 target_pos_m=None, target_quat=None, duration_s: float | None = None,
                 controller: str = "cartesian", controller_config=None, sensor_config=None,
-                decomposer: str = "exact", record_every: int = 1) -> EpisodeResult:
-    """Run one episode from the ``home`` keyframe (pre-insertion pose).
+                decomposer: str = "exact", record_every: int = 1, start_pos_m=None) -> EpisodeResult:
+    """Run one episode from the ``home`` keyframe (pre-insertion pose), or from ``start_pos_m``.
 
     Parameters
     ----------
@@ -136,6 +152,12 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     decomposer : {"exact", "mixed", "coacd"}
     record_every : int
         Keep every k-th control step in the time series (outcome uses every step).
+    start_pos_m : sequence of 3 floats, m, optional
+        Start with ``plug_tcp`` here (orientation ``SceneInfo.tcp_quat``) instead of at the
+        pre-insertion pose: the arm starts at the IK solution nearest the home keyframe, and the
+        command (and, without a policy, the hold target) starts there. Used when several setups of
+        one experiment must share a start pose, as a robot returning to one home pose between
+        demonstrations does.
 
     Returns
     -------
@@ -191,6 +213,12 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     rng = np.random.default_rng(seed)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, cs.home_key)
+    start_p = info.pre_insertion_pos_m
+    if start_pos_m is not None:
+        start_p = np.asarray(start_pos_m, dtype=float)
+        if start_p.shape != (3,) or not np.all(np.isfinite(start_p)):
+            raise ValueError(f"start_pos_m must be 3 finite numbers (m), got {start_pos_m!r}")
+        data.qpos[P.arm_qpos_indices(model)] = _start_q(cfg.code, decomposer, controller, tuple(start_p))
     if controller == "fast":
         from .fastpath import CartesianTarget
         tgt = CartesianTarget(model, cs.build.fast)
@@ -199,7 +227,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         ids = [model.actuator(a).id for a in cs.build.fast.actuator_names]
         model.actuator_biasprm[ids, 1] = -k
         model.actuator_biasprm[ids, 2] = -d
-        tgt.set(data, info.pre_insertion_pos_m, info.tcp_quat)
+        tgt.set(data, start_p, info.tcp_quat)
         ctl = None
     else:
         ctl = CartesianImpedance(model, S.TCP_SITE, cc)
@@ -222,7 +250,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     s_pos, s_mat = data.site_xpos[sock], data.site_xmat[sock]
     jacp = np.zeros((3, model.nv))
     vel = np.zeros(3)
-    cmd_p = info.pre_insertion_pos_m.copy()
+    cmd_p = start_p.copy()
     cmd_q = info.tcp_quat.copy()
     wrench = np.zeros(6)
     obs = Observation(0.0, 0, x_pos.copy(), _quat_of_mat(x_mat, np.zeros(4)), np.zeros(3), wrench,
@@ -272,7 +300,9 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
             if pen > max_pen:
                 max_pen = pen
             if pen > MAX_PENETRATION_M and reason is None:
-                reason = f"contact penetration {pen * 1e3:.2f} mm exceeds {MAX_PENETRATION_M * 1e3:g} mm"
+                g1, g2 = data.contact.geom[int(np.argmin(data.contact.dist[:data.ncon]))]
+                reason = (f"contact penetration {pen * 1e3:.2f} mm exceeds {MAX_PENETRATION_M * 1e3:g} mm "
+                          f"({model.geom(g1).name or g1} / {model.geom(g2).name or g2})")
         if reason is not None:
             raise SimulationDiverged(f"episode {cfg.code} seed {seed} ({controller}) diverged at "
                                      f"t = {data.time:.3f} s: {reason}")

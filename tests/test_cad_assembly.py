@@ -63,7 +63,7 @@ def test_default_socket_is_vertical_above_its_position():
     T = asm.socket_frame(cfg)
     pos = asm.grid_position_m(cfg)
     np.testing.assert_allclose(T[:2, 3], pos[:2], atol=1e-12)
-    assert T[2, 3] - pos[2] == pytest.approx(0.070)  # 14 + 40 + 16 mm above the plate top
+    assert T[2, 3] - pos[2] == pytest.approx(0.102)  # 46 + 40 + 16 mm above the plate top
 
 
 @pytest.mark.parametrize("cfg", CONFIGS[::5])

@@ -147,3 +147,24 @@ def test_power_plug_straight_insertion_seats_low_resistance():
     assert r.position_error_m < 1e-3
     assert r.peak_force_n > 5.0
     np.testing.assert_allclose(info.seated_pos_m[0], info.socket_pos_m)
+
+
+def test_start_pose_is_held_and_shared_by_two_setups():
+    """Two grid rows of a horizontal socket started from one pose: the arm starts and holds there
+    (the pre-insertion pose of the nearer socket is 24 mm, one grid pitch, farther out along the
+    axis of the other one)."""
+    from poempel_cad.params import GridParams
+    near, far = "3A3778", "3A3777"
+    start = S.scene_info(near).pre_insertion_pos_m
+    info = S.scene_info(far)
+    out_along_axis = np.dot(start - info.pre_insertion_pos_m, -info.insertion_axis)
+    assert out_along_axis == pytest.approx(GridParams().pitch_mm * 1e-3, abs=1e-9)
+    r = E.run_episode(far, seed=0, duration_s=0.3, start_pos_m=start)
+    assert np.linalg.norm(r.actual_pos_m - start, axis=1).max() < 1e-5
+    np.testing.assert_allclose(r.commanded_pos_m[0], start)
+    with pytest.raises(ValueError, match="start_pos_m") as e:
+        E.run_episode(far, duration_s=0.01, start_pos_m=[0.0, np.nan, 0.0])
+    assert "\n" not in str(e.value)
+    with pytest.raises(ValueError, match="out of reach") as e:
+        E.run_episode(far, duration_s=0.01, start_pos_m=[3.0, 0.0, 0.0])
+    assert "\n" not in str(e.value)

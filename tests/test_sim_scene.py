@@ -230,3 +230,34 @@ def test_power_plug_scene_compiles_without_warnings(code):
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, info.tcp_quat)
     np.testing.assert_allclose(R.reshape(3, 3)[:, 2], info.insertion_axis, atol=1e-9)
+
+
+def test_horizontal_insertion_clears_the_grid_plates():
+    """Socket horizontal along +y, plug held at 90° (the position experiment's holders): the plug
+    holder's fan reaches its spot-face radius below the plug axis, which is the socket holder's bore
+    height above the plate, so the clearance at the pre-insertion pose is exactly their difference."""
+    import mujoco
+    from poempel_cad.params import PlugHolderParams, SocketHolderParams
+    code = "3A3777"
+    model = S.compile_scene(S.build_scene(code, visual=False))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    fan = model.geom("plug_holder_fan").id
+    plates = [g for g in range(model.ngeom) if model.geom(g).name.startswith("grid_plate")]
+    clearance_m = min(mujoco.mj_geomDistance(model, data, fan, g, 0.2, None) for g in plates)
+    expected_m = (SocketHolderParams().fan_center_height_mm - PlugHolderParams().fan_face_radius_mm) * 1e-3
+    assert clearance_m == pytest.approx(expected_m, abs=1e-4)
+
+
+def test_operator_target_uses_the_scene_tool_orientation():
+    """A horizontal setup turns the tool about the plug axis (``tool_turn``); the operator's target
+    must command that orientation, not the assembly's, or its first move swings the wrist around."""
+    from poempel_sim.experiments.geometry import assembly_socket_target
+    for code in ("3A3777", DEFAULT_CONFIG, "3A1577"):
+        info = S.scene_info(code)
+        tg = assembly_socket_target(code)
+        q, r = np.asarray(tg.quat), np.asarray(info.tcp_quat)
+        assert min(np.abs(q - r).max(), np.abs(q + r).max()) < 1e-12, code
+        np.testing.assert_allclose(tg.entry_m, info.socket_pos_m, atol=1e-12)
+    assert S.tool_turn(S.as_config("3A3777"), 0.0) != 0.0   # the case the check is about
