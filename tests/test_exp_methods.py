@@ -104,3 +104,32 @@ def test_validation_cli_bad_arguments_are_one_line(argv):
         main(argv)
     msg = str(e.value)
     assert "\n" not in msg and ("usage" in msg or "no candidate matches" in msg)
+
+
+def test_position_experiment_starts_every_episode_at_one_pose():
+    """Experiment 3's demonstrations and executions at both socket positions start from the nearer
+    socket's pre-insertion pose (one home pose, as on the robot): every episode gets ``start_from``."""
+    des = protocol.design("position", "3A0077")
+    assert des.start == des.test[1] and des.train[1][0] == des.test[1]
+    calls = []
+
+    def run(config, policy, seed, **kw):
+        calls.append((config, kw.get("start_from")))
+        return toy1d.run_episode(config, policy, seed, **kw)
+
+    protocol.run_experiment("position", "3A0077", 0, run, toy_socket_target, methods=("CIC",), n_demos=1,
+                            n_exec=1)
+    assert {c for c, _ in calls} == set(des.test) and len(calls) >= 4
+    assert all(s == des.start for _, s in calls)
+
+
+def test_time_base_is_a_hyper_parameter(demos):
+    """``MethodHyperParams.align`` reaches the training set a policy fits from demonstrations."""
+    import dataclasses
+    from poempel_sim.experiments.hyper import HYPER
+    hp = dataclasses.replace(HYPER, align="duration")
+    a = M.make_policy("ProMP", demos, np.random.default_rng(7), hp).plan_pos_m
+    data = M.training_set(demos, align="duration")
+    model = M.fit_model("ProMP", data, hp)
+    b = M.make_policy("ProMP", model, np.random.default_rng(7), hp, data=data).plan_pos_m
+    np.testing.assert_array_equal(a, b)

@@ -18,7 +18,9 @@ def test_all_is_deterministic_and_covers_the_factors():
     assert len(v) == 64 and len(set(v)) == 64 and v == S.all_variants()
     assert {c[0] for c in v} == set("0123456789ABCDEF")
     assert {int(c[1], 16) >> 2 for c in v} == {0, 1, 2, 3}
-    assert {c[2:4] for c in v} == {"00", "11", "15", "1D"}  # the reachable orientation families
+    # one orientation family per tilt 0/30/60/90°, the plug holder's tilt matching the socket's
+    assert {int(c[3], 16) & 3 for c in v} == {0, 1, 2, 3}
+    assert all(int(c[2], 16) & 3 == int(c[3], 16) & 3 for c in v)
     # the second-to-last groove is the target (the first of layout 0's two)
     assert all((int(c[1], 16) & 3) == max(0, (2, 3, 4, 4)[int(c[1], 16) >> 2] - 2) for c in v)
 

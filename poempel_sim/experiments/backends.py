@@ -44,9 +44,16 @@ def scene_settings(controller: str = SCENE_CONTROLLER) -> dict:
             "sensor_config": SensorModelConfig(noise_std=(SCENE_FORCE_NOISE_N,) * 3 + (0.02,) * 3)}
 
 
-def scene_episode(config, policy, seed, *, duration_s=None, controller: str = SCENE_CONTROLLER, **kw):
-    """One episode on the MuJoCo scene with the experiments' settings (picklable)."""
+def scene_episode(config, policy, seed, *, duration_s=None, controller: str = SCENE_CONTROLLER,
+                  start_from: str | None = None, **kw):
+    """One episode on the MuJoCo scene with the experiments' settings (picklable).
+
+    ``start_from`` (a configuration string) starts the episode at that configuration's pre-insertion
+    pose instead of this one's, so that the setups of one experiment share a start pose."""
     from poempel_sim.episode import run_episode
+    if start_from is not None:
+        from poempel_sim.scene import scene_info
+        kw["start_pos_m"] = scene_info(start_from).pre_insertion_pos_m
     return run_episode(config, policy, seed, duration_s=duration_s, **(scene_settings(controller) | kw))
 
 

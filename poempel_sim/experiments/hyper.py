@@ -79,6 +79,10 @@ class MethodHyperParams:
     ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``
     (:func:`faprodmp.basis_bandwidth_hz`, about 3.5 Hz on a 5.5 s plan), since the expected force
     holds nothing faster; ``"none"`` -- the sensor's force as it comes."""
+    align: str = "contact"
+    """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every
+    demonstration piecewise linearly so that its first contact falls on the mean contact time;
+    ``"duration"`` normalises each demonstration's duration only (the paper's phase)."""
     position_floor_m2: float = 1e-8
     """Covariance floor of positions, m² ((0.1 mm)²)."""
     force_floor_n2: float = 1e-2

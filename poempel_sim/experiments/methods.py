@@ -74,6 +74,10 @@ def _warp(d: Demonstration, u: np.ndarray, t_contact: float | None, u_contact: f
                     t_contact + (u - u_contact) / (1.0 - u_contact) * (d.duration_s - t_contact))
 
 
+#: Time bases of :func:`training_set`.
+ALIGNMENTS = ("contact", "setup_contact", "duration")
+
+
 def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "contact") -> TrainingSet:
     """Every demonstration on the grid of the mean duration.
 
@@ -87,22 +91,32 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
     was to push (REFERENCE §10, "timing shifts matter"). The landmark is read from the measured force,
     which every method sees; unless every demonstration has a contact after its start and before its
     end, it falls back to durations.
+
+    ``align="setup_contact"`` uses the same landmark but maps each demonstration's contact to the
+    mean contact phase of the demonstrations *of its own setup* (``Demonstration.config``): the
+    operator's timing spread within a setup is removed, while a systematic difference between setups
+    is kept. That difference is what experiment 3 is about: from one start pose the farther socket
+    is touched later, and ``"contact"`` would warp exactly that away. With one setup it is
+    ``"contact"``.
     """
     if len(demos) < 1:
         raise ValueError("need at least one demonstration")
-    if align not in ("contact", "duration"):
-        raise ValueError(f"align must be 'contact' or 'duration', got {align!r}")
+    if align not in ALIGNMENTS:
+        raise ValueError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r}")
     duration = float(np.mean([d.duration_s for d in demos]))
     T = np.arange(int(round(duration / dt_s)) + 1) * dt_s
     u = T / T[-1]
-    tc = [contact_time_s(d) for d in demos] if align == "contact" else [None] * len(demos)
+    tc = [contact_time_s(d) for d in demos] if align != "duration" else [None] * len(demos)
     if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
-        tc, uc = [None] * len(demos), None
+        tc, uc = [None] * len(demos), [None] * len(demos)
     else:
-        uc = float(np.mean([t / d.duration_s for t, d in zip(tc, demos)]))
+        groups = [d.config if align == "setup_contact" else "" for d in demos]
+        phase = {g: float(np.mean([t / d.duration_s for t, d, h in zip(tc, demos, groups) if h == g]))
+                 for g in set(groups)}
+        uc = [phase[g] for g in groups]
     P, F = [], []
-    for d, t_c in zip(demos, tc):
-        td = _warp(d, u, t_c, uc)
+    for d, t_c, u_c in zip(demos, tc, uc):
+        td = _warp(d, u, t_c, u_c)
         ts = d.t_s - d.t_s[0]
         P.append(np.column_stack([np.interp(td, ts, d.pos_m[:, j]) for j in range(3)]))
         F.append(np.column_stack([np.interp(td, ts, d.wrench_n[:, j]) for j in range(3)]))
@@ -229,7 +243,7 @@ def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: Metho
         _, Y, _ = dmp.open_loop(T)
         return PlanPolicy(Y, q, hp.settle_s, info={"demo": i})
     if is_demos:
-        data = training_set(list(model_or_demos))
+        data = training_set(list(model_or_demos), align=hp.align)
         model = fit_model(method, data, hp)
     else:
         model = model_or_demos

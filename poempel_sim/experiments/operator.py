@@ -15,8 +15,8 @@ demonstration it draws, from the generator it is given:
 It then
 
 1. moves the commanded pose from where the robot starts to a pre-insertion pose ``hover_mm`` before
-   the socket entry on a minimum-jerk path, in ``approach_s`` plus ``fitts_s_per_m`` per metre of
-   distance (farther targets take longer, as for people);
+   the socket entry on a minimum-jerk path, in ``approach_s`` or at ``approach_speed_mm_s``,
+   whichever takes longer (farther targets take longer, as for people);
 2. pushes the command along the socket axis at its speed -- the measured force grows as the spring
    winds up: it pushes harder until it notices a click;
 3. notices clicks (``perception``): by default it *hears the snap* -- the episode runners report the
@@ -56,9 +56,15 @@ class OperatorParams:
     """The operator model's constants (seconds, millimetres, newtons)."""
 
     approach_s: float = 2.0
-    """Nominal duration of the approach to the pre-insertion pose, s."""
-    fitts_s_per_m: float = 2.0
-    """Extra approach duration per metre of approach distance, s/m."""
+    """Shortest duration of the approach to the pre-insertion pose, s."""
+    approach_speed_mm_s: float = 12.5
+    """Fastest average speed of the approach, mm/s: the approach lasts ``approach_s`` or
+    distance / this, whichever is longer (then times the timing scale). From the scene's home pose
+    (plug tip 30 mm out) the distance is about 25 mm, covered in the 2 s; from a start pose 24 mm
+    farther out (experiment 3's farther socket, taught from the same home pose) it takes about 4 s,
+    so the farther socket is touched later, as when a person guides the arm there. (The first
+    model, 2 s plus 2 s per metre, touched a socket 24 mm farther only 0.05 s later, far inside
+    the ±15 % timing spread.)"""
     timing_jitter: float = 0.15
     """Half-width of the uniform timing scale (±15 %)."""
     hover_mm: float = 6.0
@@ -104,11 +110,15 @@ class OperatorParams:
     """Time to bring the command back to the plug after the target click, s (the operator stops
     pushing: it relaxes the impedance spring's wind-up instead of holding the command ahead of the
     plug, which would drive the ridge up the groove's far flank)."""
-    hold_mm: float = 0.0
+    hold_mm: float = 1.0
     """Command depth while holding, relative to where the plug was when the target click happened,
     mm: the operator goes back to where it clicked (the wound-up spring may have carried the plug
     up the groove's far flank during the reaction time, where friction holds the squeezed ridge;
-    the impedance spring then pulls it back into the groove bottom)."""
+    the impedance spring then pulls it back into the groove bottom), and keeps a light push of
+    1 mm, about 4 N on the arm's 4000 N/m. (With 0, the first value, the plug rested on the groove's
+    entry flank 0.6–0.8 mm short on the 30° setups, where the latches' preload on that flank
+    outweighs the axial share of the tool's weight: 1 of 5 demonstrations seated on ``351135``,
+    4 of 4 with 1 mm; the next groove needs 10 N or more to pass.)"""
     settle_pull_mm: float = 1.2
     """After the target click the operator first pulls the command this far behind where it clicked
     for ``settle_s``, then goes to the hold pose, mm: the squeezed ridge, carried up the groove's far
@@ -232,7 +242,7 @@ class Operator:
         if self._start is None:
             self._start = np.array(obs.ee_pos_m, float)
             dist = float(np.linalg.norm(self.pre_m - self._start))
-            self.approach_s = self.scale * (p.approach_s + p.fitts_s_per_m * dist)
+            self.approach_s = self.scale * max(p.approach_s, dist / (p.approach_speed_mm_s * 1e-3))
         # feel the force, recognise clicks, become aware of them after the reaction delay
         drop = self.detector.update(axial_force_n(obs.wrench_n, tg.axis))
         n_snaps = getattr(obs, "n_clicks", None) if p.perception != "force" else None

@@ -258,7 +258,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
         "demo_peak_force_n": [float(d.episode.peak_force_n) for d in demos],
         "demo_max_command_depth_mm": [_max_command_depth_mm(d.episode, tg[d.config]) for d in demos],
         "demo_duration_s": [d.duration_s for d in demos]})
-    data = M.training_set(demos)
+    data = M.training_set(demos, align=hp.align)
     timing = {"demos": t_demos}
     for m in methods:
         tm = time.perf_counter()

@@ -9,9 +9,9 @@ force             2. Vertical force adaptation: 7 demos on the soft plug (level 
                   tests on the firm plug.
 position          3. Horizontal position adaptation: 7 demos at each of two grid rows, the setup's
                   row and the next one (``POSITION_OFFSET_ROWS`` = 1 pitch, 24 mm along Y), with
-                  the socket axis inclined along Y (``POSITION_HOLDERS``) so that the two sockets
-                  differ along the insertion axis (12 mm) as well as across it (20.8 mm); test at
-                  both positions.
+                  the socket horizontal along Y (``POSITION_HOLDERS``) so that the two sockets
+                  are 24 mm apart along the insertion axis; every episode starts from one pose;
+                  test at both positions.
 power_plug        4. Electrical power plug: :mod:`.powerplug_row` (MuJoCo scene only).
 ================  ==============================================================================
 
@@ -21,6 +21,7 @@ demonstrations and one per method, so a method's draws do not depend on which ot
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -44,13 +45,16 @@ SOFT_LEVEL = 3
 #: command at a given phase, so the two kinds of demonstration barely differed in position.
 FIRM_LEVEL = 15
 POSITION_OFFSET_ROWS = 1
-#: Holders of the position experiment: plug tilted 30°, socket yawed 90° and tilted 30°, so the
-#: insertion axis is (0, −0.5, −0.866) and moving the socket along Y moves it along the axis too.
-#: The design guidance asked for a horizontal insertion along Y (socket tilt 90°); every such setup
-#: is refused by the scene (checked 3A3375, 3A3775, 3A3B75, 3A3F75, 3A0377, 3A0777, 3A7377, 3A2377,
-#: 3A2777, …: the wrist hits the floor or the grid plate, or joint limits), as is every 60° setup
-#: tried (3A2277, 3A2677, 3A2A77, 3A2E77); 30° is the steepest inclination along Y that is reachable.
-POSITION_HOLDERS = {"holder_roll": 0, "plug_tilt": 1, "socket_yaw": 1, "socket_tilt": 1}
+#: Holders of the position experiment: socket yawed 90° and horizontal (tilt 90°, opening towards
+#: +y), plug holder at 90° (the flange stays above the plug), so the insertion axis is −y and the
+#: two grid rows put the sockets 24 mm apart *along* it. Every episode of the experiment starts
+#: from the nearer socket's pre-insertion pose (``Design.start``), as a robot returns to one home
+#: pose between demonstrations: from there the farther socket is touched later, which is what the
+#: force tells FA-ProDMP. (The first version used 30° inclinations, ``3A15xy``, because every
+#: horizontal setup was refused: the plug holder's fan hit the grid plate. It moved the socket
+#: 20.8 mm across the axis and 12 mm along it, and the averaged path touched neither socket.
+#: The socket holder's bore now stands 46 mm above the plate, see ``SocketHolderParams``.)
+POSITION_HOLDERS = {"holder_roll": 0, "plug_tilt": 3, "socket_yaw": 1, "socket_tilt": 3}
 EXPERIMENTS = ("replay", "force", "position", "power_plug")
 EXPERIMENT_TITLES = {
     "replay": "1. Demonstration replay",
@@ -67,6 +71,8 @@ class Design:
     key: str
     train: tuple
     test: tuple
+    start: str | None = None
+    """Configuration whose pre-insertion pose starts every episode (None: each setup its own)."""
 
 
 def design(experiment: str, config: str | Config, n_demos: int = 7) -> Design:
@@ -85,7 +91,7 @@ def design(experiment: str, config: str | Config, n_demos: int = 7) -> Design:
         lo = max(0, min(cfg.grid_y, 15 - POSITION_OFFSET_ROWS))
         inc = cfg.replace(**POSITION_HOLDERS)
         a, b = inc.replace(grid_y=lo), inc.replace(grid_y=lo + POSITION_OFFSET_ROWS)
-        return Design("position", ((a.code, n_demos), (b.code, n_demos)), (a.code, b.code))
+        return Design("position", ((a.code, n_demos), (b.code, n_demos)), (a.code, b.code), start=b.code)
     if experiment == "power_plug":  # its own base and levels: see powerplug_row
         from .powerplug_row import design as powerplug_design
         return powerplug_design(n_low=n_demos)
@@ -150,6 +156,8 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
         return run_powerplug_experiment(seed, n_low=n_demos, n_exec=n_exec, run_fn=run_fn, keep_traces=keep_traces,
                                         methods=methods, duration_s=duration_s, hp=hp)
     des = design(experiment, config, n_demos)
+    if des.start is not None:
+        run_fn = functools.partial(run_fn, start_from=des.start)
     root = np.random.default_rng(seed)
     demo_rng, *method_rngs = root.spawn(1 + len(M.METHODS))
     demos, discarded = [], []
@@ -160,7 +168,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                         demos=demos)
     run.extras["demo_success"] = [bool(d.success) for d in demos]
     run.extras["demos_discarded"] = len(discarded)
-    data = M.training_set(demos)
+    data = M.training_set(demos, align=hp.align)
     for m in methods:
         rng = method_rngs[M.METHODS.index(m)]
         model = M.fit_model(m, data, hp) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None

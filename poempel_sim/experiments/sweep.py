@@ -52,17 +52,17 @@ from .operator import OperatorParams
 from .protocol import EXPERIMENT_TITLES, run_experiment
 from .table import atomic_write_json, atomic_write_text, render_markdown
 
-#: Orientation families as (H digit, O digit): plug tilt matching the socket tilt. Only vertical and
-#: 30° setups are reachable on the scene (60° and horizontal ones are refused: wrist against the floor
-#: or the grid, or joint limits), so the 30° tilt appears with three socket yaws.
-FAMILIES = ((0x0, 0x0), (0x1, 0x1), (0x1, 0x5), (0x1, 0xD))
-FAMILY_NAMES = ("vertical", "tilt 30° yaw 0°", "tilt 30° yaw 90°", "tilt 30° yaw 270°")
-#: Grid positions (column, row) sampled by ``all`` (all reachable in every family; (13, 6) was not
-#: with the 30° yaw-0° holders).
+#: Orientation families as (H digit, O digit): plug tilt matching the socket tilt, one family per
+#: tilt (0°, 30°, 60°, 90°) with different socket yaws. (Until the socket holder's bore was raised to
+#: 46 mm only vertical and 30° setups were reachable, and the 30° tilt stood in for three families.)
+FAMILIES = ((0x0, 0x0), (0x1, 0x5), (0x2, 0xE), (0x3, 0x3))
+FAMILY_NAMES = ("vertical", "tilt 30° yaw 90°", "tilt 60° yaw 270°", "horizontal yaw 0°")
+#: Grid positions (column, row) sampled by ``all`` (all reachable in every family, and with the
+#: position experiment's horizontal holders at the row and the next one).
 GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12))
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
-CODE_VERSION = 3
+CODE_VERSION = 4
 """Bump when a change of the experiment code changes results (part of the cache key)."""
 
 

@@ -105,7 +105,7 @@ def _latch(u: float, depths: tuple, h: float, tan_a: float, half_flat: float) ->
 
 def run_episode(config: str | Config, policy, seed: int, *, duration_s: float = 12.0,
                 controller: str = "cartesian", sensor=None, params: ToyParams = ToyParams(),
-                target: SocketTarget | None = None, home_m=TOY_HOME_M) -> EpisodeResult:
+                target: SocketTarget | None = None, home_m=TOY_HOME_M, start_from=None) -> EpisodeResult:
     """Run one episode of the 1-D model at 1 kHz.
 
     Parameters
@@ -124,6 +124,9 @@ def run_episode(config: str | Config, policy, seed: int, *, duration_s: float = 
         Socket geometry; default :func:`toy_socket_target`.
     home_m : sequence of 3 floats, m
         Start position.
+    start_from : str, optional
+        Accepted for signature compatibility with the MuJoCo runner; ignored (every toy setup starts
+        at ``home_m`` already).
     """
     cfg = decode(config) if isinstance(config, str) else config
     tgt = target if target is not None else toy_socket_target(cfg)

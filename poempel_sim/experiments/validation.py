@@ -29,6 +29,7 @@ demonstration-setup cases, ``... heldout SEED [CANDIDATE ...]`` for one held-out
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 
 import numpy as np
@@ -47,22 +48,32 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
               "δ 10 N, (10 N)², basis low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="basis"),
               "δ 10 N, (10 N)², no low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="none"),
               "δ 5 N, (2 N)², basis low-pass, from the prior": dict(delta_n=5.0, force_noise_n2=4.0,
-                                                                   force_lowpass="basis", accumulate=False)}
+                                                                   force_lowpass="basis", accumulate=False),
+              "δ 5 N, (2 N)², basis low-pass, from the prior, duration time base":
+                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=False, align="duration"),
+              "δ 5 N, (2 N)², basis low-pass, from the prior, contact per setup":
+                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=False,
+                       align="setup_contact")}
 
 
-def _demos(experiment: str, seed: int, run_fn, target_fn) -> list[list]:
+def _demos(experiment: str, seed: int, run_fn, target_fn):
+    """The experiment's demonstrations per training setup, its setups, and its episode runner (with
+    the experiment's shared start pose, as :func:`.protocol.run_experiment` runs it)."""
     des = protocol.design(experiment, protocol.table_config(experiment))
+    if des.start is not None:
+        run_fn = functools.partial(run_fn, start_from=des.start)
     demo_rng = np.random.default_rng(seed).spawn(1 + len(M.METHODS))[0]
     return [collect_demonstrations(cfg, n, demo_rng, run_fn, target_fn, OperatorParams(), 20.0)
-            for cfg, n in des.train], [cfg for cfg, _ in des.train]
+            for cfg, n in des.train], [cfg for cfg, _ in des.train], run_fn
 
 
 def cases(run_fn, target_fn, seed: int = 0) -> list[tuple]:
-    """(name, demonstrations, executed setup) of every validation case."""
-    (soft, firm), (soft_cfg, firm_cfg) = _demos("force", seed, run_fn, target_fn)
-    (pa, pb), (a_cfg, b_cfg) = _demos("position", seed, run_fn, target_fn)
-    return [("soft, own", soft, soft_cfg), ("firm, own", firm, firm_cfg), ("soft, mixed", soft + firm, soft_cfg),
-            ("position a, own", pa, a_cfg), ("position b, own", pb, b_cfg)]
+    """(name, demonstrations, executed setup, episode runner) of every validation case."""
+    (soft, firm), (soft_cfg, firm_cfg), run_f = _demos("force", seed, run_fn, target_fn)
+    (pa, pb), (a_cfg, b_cfg), run_p = _demos("position", seed, run_fn, target_fn)
+    return [("soft, own", soft, soft_cfg, run_f), ("firm, own", firm, firm_cfg, run_f),
+            ("soft, mixed", soft + firm, soft_cfg, run_f),
+            ("position a, own", pa, a_cfg, run_p), ("position b, own", pb, b_cfg, run_p)]
 
 
 def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDIDATES, out=sys.stdout) -> dict:
@@ -71,13 +82,13 @@ def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDI
     res = {}
     for label, kw in candidates.items():
         hp = dataclasses.replace(HYPER, **kw)
-        for name, demos, cfg in cs:
-            data = M.training_set(demos)
+        for name, demos, cfg, run in cs:
+            data = M.training_set(demos, align=hp.align)
             model = M.fit_model("FA-ProDMP", data, hp)
             ok = 0
             for i in range(n_exec):
                 pol = M.make_policy("FA-ProDMP", model, np.random.default_rng(5000 + i), hp, data=data)
-                ep = run_fn(cfg, pol, 5000 + i, duration_s=20.0)
+                ep = run(cfg, pol, 5000 + i, duration_s=20.0)
                 ok += execution_metrics(ep, pol, method="FA-ProDMP", experiment="validation", seed=seed,
                                         index=i).success
             res[(label, name)] = ok
