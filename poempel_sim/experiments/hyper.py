@@ -5,37 +5,44 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
 * Primitive settings: the authors' (REFERENCE §8: K = 20, α = 25, α_x = 2, bw = 2).
 * Replanning: γ = 20 /s, t_mix = t + 75 ms, refractory 0.2 s, 50 % coverage, δ = 5 N and force
   observation noise (2 N)², all as the 1-D study found them (REFERENCE §10); each event conditions
-  the learned distribution (not the one conditioned by earlier events) on the latest force, from
-  the current state (``accumulate = False``); and the measured force
-  low-passed at the model's basis bandwidth (K − 1)/τ before the replanner compares it with the plan
-  (``force_lowpass = "basis"``, about 3.5 Hz on a 5.5 s plan): the expected force of a K = 20 model
-  holds nothing faster, while the scene's squeezed ridge stick-slips with 5–15 N of chatter at tens
-  of hertz. Chosen on validation runs only (:mod:`.validation`), FA-ProDMP successes:
+  the model as earlier events left it (``accumulate = True``), so the conditionings of one
+  execution add up; and the measured force low-passed at the model's basis bandwidth (K − 1)/τ
+  before the replanner compares it with the plan (``force_lowpass = "basis"``, about 3.5 Hz on a
+  5.5 s plan): the expected force of a K = 20 model holds nothing faster, while the scene's squeezed
+  ridge stick-slips with 5–15 N of chatter at tens of hertz. The training set's time base is the
+  first contact (``align = "contact"``). Chosen on validation runs only (:mod:`.validation`),
+  FA-ProDMP successes, third validation (after the horizontal experiment 3, the operator's
+  approach speed and the raised socket holder changed every demonstration):
 
-  ==============================  ======================  ==========================================
-  (δ, noise, low-pass)            demonstration setups    held-out seeds 1000 + 1001: exp. 2 / exp. 3
-                                  (5 cases × 7 runs)      / row 4
-  ==============================  ======================  ==========================================
-  5 N, (2 N)², basis, each event  35/35                   12/14 / 0/28 / 0/14  -> 47 in all
-  from the prior  (chosen)
-  5 N, (2 N)², basis, accumulated 33/35 (firm, own: 5/7)  13/14 / 0/28 / 0/14  -> 46
-  10 N, (10 N)², basis, accum.    35/35                   5/14 / 0/28 / 0/14   -> 40
-  10 N, (10 N)², none, accum.     35/35                   9/14 / 0/28 / 0/14   -> 44
-  ==============================  ======================  ==========================================
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000 + 1001: exp. 2 /
+                                    (5 cases × 7 runs)      exp. 3 / row 4
+  ================================  ======================  ========================================
+  5 N, (2 N)², basis, accumulated   35/35                   12/14 / 0/28 / 14/14  -> 61 (chosen)
+  10 N, (10 N)², basis, accum.      35/35                   0/14 / 0/28 / 0/14    -> 35
+  10 N, (10 N)², none, accum.       35/35                   6/14 / 0/28 / 0/14    -> 41
+  5 N, (2 N)², basis, from prior    35/35                   12/14 / 0/28 / 0/14   -> 47
+  ... from prior, duration base     28/35 (position a 0/7)  13/14 / 0/28 / 0/14   -> 41
+  ... from prior, contact per setup 35/35                   10/14 / 0/28 / 0/14   -> 45
+  ================================  ======================  ========================================
 
-  Rule: the most validation successes in all. The demonstration-setup cases train and run on one
-  setup (no adaptation); the held-out runs are the protocols of experiments 2, 3 and row 4 with other
-  root seeds than Table I and the sweep (seed 0), so other demonstrations and executions.
+  Rule: the most validation successes in all (ties to the earlier candidate). The
+  demonstration-setup cases train and run on one setup (no adaptation); the held-out runs are the
+  protocols of experiments 2, 3 and row 4 with other root seeds than Table I and the sweep (seed
+  0), so other demonstrations and executions.
   History, for honesty: the first version ran on the raw force with (δ 10 N, (10 N)²), chosen on the
   demonstration-setup cases alone because the REFERENCE setting ran away on the raw chatter; its
   events moved the command by 0.1–0.3 mm and it seated the firm plug 0/7 in Table I. The low-pass,
   the operator's single tempo and the contact alignment of the training set (:mod:`.methods`) were
   then added for the reasons given where they are defined. While they were being developed,
   Table I (seed 0) was also run with the first two candidates (6/7 and 1/7 on experiment 2), before
-  the held-out validation existed; the rule above was then fixed and applied to the validation runs.
-  The chosen setting, added as the last candidate after the others' held-out runs (row 4 failed
-  with all of them and the accumulated conditioning collapses after the first event), had not been
-  run on Table I when it was chosen.
+  the held-out validation existed. The second validation (same candidates on the earlier scene)
+  chose "from the prior" (47 against 46 for accumulated; row 4 failed with all). In this third one
+  the first three candidates had at first run with ``accumulate`` taken from ``HYPER`` (then
+  False), so the first candidate equalled the fourth; every candidate now names its fields, and
+  the first three were run again as labelled. The diagnosis runs of experiment 3 that led to the
+  one start pose and the approach speed used Table I's seed 0 (FA-ProDMP only) and validation seed
+  1000; no hyper-parameter was chosen on them.
 * ProMP and ProDMP execute their mean (``baseline_execution = "mean"``), as FA-ProDMP does: the
   comparison is between the prior mean and the force-conditioned mean ("mode averaging").
 """
@@ -70,10 +77,10 @@ class MethodHyperParams:
     """Minimum time between two replanning events, s."""
     force_noise_n2: float = 4.0
     """Observation noise of the force conditioning, N² ((2 N)²)."""
-    accumulate: bool = False
-    """Each event conditions the already conditioned model (True) or the prior (False, chosen on
-    validation: every event then conditions the learned distribution on the latest measured force,
-    from the current state)."""
+    accumulate: bool = True
+    """Each event conditions the already conditioned model (True, chosen on validation: the
+    conditionings of one execution add up) or the prior (False: every event conditions the learned
+    distribution on the latest measured force only, from the current state)."""
     force_lowpass: str = "basis"
     """What the replanner low-passes the measured force with before comparing it with the plan:
     ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``

@@ -110,15 +110,14 @@ class OperatorParams:
     """Time to bring the command back to the plug after the target click, s (the operator stops
     pushing: it relaxes the impedance spring's wind-up instead of holding the command ahead of the
     plug, which would drive the ridge up the groove's far flank)."""
-    hold_mm: float = 1.0
+    hold_mm: float = 0.0
     """Command depth while holding, relative to where the plug was when the target click happened,
     mm: the operator goes back to where it clicked (the wound-up spring may have carried the plug
     up the groove's far flank during the reaction time, where friction holds the squeezed ridge;
-    the impedance spring then pulls it back into the groove bottom), and keeps a light push of
-    1 mm, about 4 N on the arm's 4000 N/m. (With 0, the first value, the plug rested on the groove's
-    entry flank 0.6–0.8 mm short on the 30° setups, where the latches' preload on that flank
-    outweighs the axial share of the tool's weight: 1 of 5 demonstrations seated on ``351135``,
-    4 of 4 with 1 mm; the next groove needs 10 N or more to pass.)"""
+    the impedance spring then pulls it back into the groove bottom). (1 mm was tried: it seats the
+    30° setups where the plug otherwise rests 0.6–0.8 mm short on the groove's entry flank, 4 of 4
+    on ``351135`` against 1 of 5, but it leaves the soft plug of the vertical setup on the far flank
+    after the primitives' smoothing: ProDMP 0/7 on demonstration replay, validation seed 1000.)"""
     settle_pull_mm: float = 1.2
     """After the target click the operator first pulls the command this far behind where it clicked
     for ``settle_s``, then goes to the hold pose, mm: the squeezed ridge, carried up the groove's far

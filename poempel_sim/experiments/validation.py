@@ -42,13 +42,19 @@ from .operator import OperatorParams, collect_demonstrations
 
 VALIDATION_SEEDS = (1000, 1001)
 #: The candidate the rule chose (hyper.py's table): HYPER carries exactly these values.
-CHOSEN = "δ 5 N, (2 N)², basis low-pass, from the prior"
+CHOSEN = "δ 5 N, (2 N)², basis low-pass"
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
-CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis"),
-              "δ 10 N, (10 N)², basis low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="basis"),
-              "δ 10 N, (10 N)², no low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="none"),
+#: Every candidate names every field it varies (``accumulate`` and ``align`` included), so that a
+#: candidate means the same setting whatever ``HYPER`` holds.
+CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis",
+                                                    accumulate=True, align="contact"),
+              "δ 10 N, (10 N)², basis low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="basis",
+                                                      accumulate=True, align="contact"),
+              "δ 10 N, (10 N)², no low-pass": dict(delta_n=10.0, force_noise_n2=100.0, force_lowpass="none",
+                                                   accumulate=True, align="contact"),
               "δ 5 N, (2 N)², basis low-pass, from the prior": dict(delta_n=5.0, force_noise_n2=4.0,
-                                                                   force_lowpass="basis", accumulate=False),
+                                                                   force_lowpass="basis", accumulate=False,
+                                                                   align="contact"),
               "δ 5 N, (2 N)², basis low-pass, from the prior, duration time base":
                   dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=False, align="duration"),
               "δ 5 N, (2 N)², basis low-pass, from the prior, contact per setup":
