@@ -121,20 +121,16 @@ def assembly_socket_target(cfg: Config | str, point: str = "plug") -> SocketTarg
     axis = -np.asarray(T_S[:3, 2], float)  # socket z points out of the opening
     T_F = assembly.seated_flange_pose(cfg, 0.0)
     if point == "flange":
-        entry, R = T_F[:3, 3], T_F[:3, :3]
+        entry, quat = T_F[:3, 3], _mat2quat(T_F[:3, :3])
     elif point == "plug":
+        entry = (T_F @ assembly.plug_frame_in_flange(cfg))[:3, 3]
         # The scene may turn the tool about the plug axis to keep the wrist off the table
         # (poempel_sim.scene.tool_turn); the operator must command the orientation the scene uses,
         # or its first move swings the wrist through that turn.
         from poempel_sim.scene import scene_info
-        info = scene_info(cfg)
-        T_P = T_F @ assembly.plug_frame_in_flange(cfg)
-        entry, R = T_P[:3, 3], None
-        quat = np.asarray(info.tcp_quat, float)
+        quat = np.asarray(scene_info(cfg).tcp_quat, float)
     else:
         raise ValueError(f"point must be 'plug' or 'flange', got {point!r}")
-    if R is not None:
-        quat = _mat2quat(R)
     return SocketTarget(np.asarray(entry, float), axis / np.linalg.norm(axis), depths, cfg.target_groove,
                         quat)
 
