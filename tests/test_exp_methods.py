@@ -133,3 +133,25 @@ def test_time_base_is_a_hyper_parameter(demos):
     model = M.fit_model("ProMP", data, hp)
     b = M.make_policy("ProMP", model, np.random.default_rng(7), hp, data=data).plan_pos_m
     np.testing.assert_array_equal(a, b)
+
+
+def test_setup_contact_keeps_the_contact_time_of_each_setup():
+    """Two setups touched at different times (2.0 ± 0.2 s and 3.0 ± 0.2 s, 5 s demonstrations):
+    ``setup_contact`` puts every contact at its own setup's mean phase (0.4 and 0.6), ``contact`` puts
+    all of them at the overall mean (0.5)."""
+    from poempel_sim.experiments.operator import Demonstration
+    t = np.arange(5001) * 1e-3
+    demos = []
+    for config, tcs in (("3A3777", (1.8, 2.2)), ("3A3778", (2.8, 3.2))):
+        for tc in tcs:
+            w = np.zeros((len(t), 6))
+            w[t >= tc, 2] = -5.0
+            demos.append(Demonstration(config, 0, t, np.zeros((len(t), 3)), np.tile([1.0, 0, 0, 0], (len(t), 1)),
+                                       w, True, []))
+
+    def contact_phases(data):
+        return [float(data.T[np.argmax(np.abs(f[:, 2]) > M.CONTACT_LANDMARK_N)] / data.T[-1]) for f in data.forces]
+
+    np.testing.assert_allclose(contact_phases(M.training_set(demos, align="setup_contact")),
+                               [0.4, 0.4, 0.6, 0.6], atol=2e-4)
+    np.testing.assert_allclose(contact_phases(M.training_set(demos, align="contact")), [0.5] * 4, atol=2e-4)
