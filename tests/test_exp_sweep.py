@@ -98,3 +98,14 @@ def test_cli_help():
     for cmd in ("experiments", "evaluate"):
         r = CliRunner().invoke(main, [cmd, "--help"])
         assert r.exit_code == 0, r.output
+
+
+def test_experiments_cli_says_in_one_line_when_demonstrations_fail(tmp_path):
+    """The 1-D model cannot teach Table I's firm plug (level F jumps past the target groove there):
+    the command stops with one line naming the setup, not a traceback, and writes no table."""
+    r = CliRunner().invoke(main, ["experiments", "--model", "toy1d", "--out", str(tmp_path), "--executions", "1",
+                                  "--demos", "2", "--quiet"])
+    assert r.exit_code == 1, r.output
+    line = r.output.strip()
+    assert "\n" not in line and "FA0077" in line and "--model mujoco" in line
+    assert not (tmp_path / "table1.md").exists()

@@ -107,10 +107,15 @@ def write_details(summaries: dict, runs: dict, path) -> Path:
 @click.option("--quiet", is_flag=True, help="No progress output.")
 def experiments_cmd(config, out, model, seed, n_exec, n_demos, quiet):
     """Run the experiments of Table I; write the table (Markdown, CSV, JSON) and the figures (PNG)."""
+    from poempel_sim.episode_types import SimulationDiverged
+    from .operator import DemonstrationError
     try:
         paths = _experiments_impl(config, out, model, seed, n_exec, n_demos, quiet)
     except ValueError as e:
         raise click.ClickException(str(e)) from None
+    except (DemonstrationError, SimulationDiverged) as e:
+        hint = " (the 1-D model cannot teach every setup; use --model mujoco)" if model == "toy1d" else ""
+        raise click.ClickException(f"{e}{hint}; no table written") from None
     click.echo(Path(paths["md"]).read_text())
     for k, p in paths.items():
         if p is not None:

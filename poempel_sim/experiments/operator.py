@@ -296,6 +296,10 @@ class Operator:
         return cmd, tg.quat, done
 
 
+class DemonstrationError(RuntimeError):
+    """The operator could not produce the demonstrations a setup needs (one-line message)."""
+
+
 @dataclass
 class Demonstration:
     """One recorded demonstration (1 kHz): commanded pose and measured wrench.
@@ -344,7 +348,7 @@ def record_demonstration(config: str | Config, seed: int, run_fn: Callable, targ
     op = (operator_cls or Operator)(target_fn(cfg), rng, params)
     ep = run_fn(cfg.code, op, int(rng.integers(2**31)), duration_s=duration_s)
     if ep.diverged:
-        raise RuntimeError(f"demonstration {cfg.code} seed {seed} diverged: {ep.divergence_reason}")
+        raise DemonstrationError(f"demonstration {cfg.code} seed {seed} diverged: {ep.divergence_reason}")
     return Demonstration(cfg.code, int(seed), ep.t_s, ep.commanded_pos_m, ep.commanded_quat, ep.wrench_n,
                          ep.success, list(op.felt_clicks_s), ep)
 
@@ -357,7 +361,8 @@ def collect_demonstrations(config: str | Config, n: int, rng: np.random.Generato
 
     As in kinesthetic teaching, a demonstration that did not end seated in the target groove (read
     from the simulator state) is discarded and the operator tries again with a new seed, up to
-    ``max_attempts`` (default ``3 n``) in total; then a ``RuntimeError`` says how many succeeded.
+    ``max_attempts`` (default ``3 n``) in total; then a :class:`DemonstrationError` says how many
+    succeeded.
     The seeds of discarded attempts are appended to ``discarded`` when given.
     """
     max_attempts = 3 * n if max_attempts is None else max_attempts
@@ -365,8 +370,9 @@ def collect_demonstrations(config: str | Config, n: int, rng: np.random.Generato
     tries = 0
     while len(out) < n:
         if tries >= max_attempts:
-            raise RuntimeError(f"only {len(out)} of {n} demonstrations of {decode(config).code if isinstance(config, str) else config.code} "
-                               f"succeeded in {tries} attempts")
+            raise DemonstrationError(f"only {len(out)} of {n} demonstrations of "
+                                     f"{decode(config).code if isinstance(config, str) else config.code} "
+                                     f"succeeded in {tries} attempts")
         seed = int(rng.integers(2**31))
         tries += 1
         d = record_demonstration(config, seed, run_fn, target_fn, params, duration_s, operator_cls)
