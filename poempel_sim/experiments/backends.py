@@ -23,6 +23,8 @@ import functools
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from . import toy1d
 from .geometry import assembly_socket_target, toy_socket_target
 
@@ -44,6 +46,15 @@ def scene_settings(controller: str = SCENE_CONTROLLER) -> dict:
             "sensor_config": SensorModelConfig(noise_std=(SCENE_FORCE_NOISE_N,) * 3 + (0.02,) * 3)}
 
 
+@functools.lru_cache(maxsize=64)
+def _pre_insertion_pos_m(config: str) -> np.ndarray:
+    """The pre-insertion position of ``config``'s plug frame, m (geometry, once per configuration)."""
+    from poempel_sim.scene import scene_info
+    pos = scene_info(config).pre_insertion_pos_m.copy()
+    pos.flags.writeable = False
+    return pos
+
+
 def scene_episode(config, policy, seed, *, duration_s=None, controller: str = SCENE_CONTROLLER,
                   start_from: str | None = None, **kw):
     """One episode on the MuJoCo scene with the experiments' settings (picklable).
@@ -52,8 +63,7 @@ def scene_episode(config, policy, seed, *, duration_s=None, controller: str = SC
     pose instead of this one's, so that the setups of one experiment share a start pose."""
     from poempel_sim.episode import run_episode
     if start_from is not None:
-        from poempel_sim.scene import scene_info
-        kw["start_pos_m"] = scene_info(start_from).pre_insertion_pos_m
+        kw["start_pos_m"] = _pre_insertion_pos_m(start_from)
     return run_episode(config, policy, seed, duration_s=duration_s, **(scene_settings(controller) | kw))
 
 
