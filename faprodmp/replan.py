@@ -44,6 +44,9 @@ class ReplanEvent:
         Planned final position before and after the event.
     old_force_target, new_force_target : ndarray, shape (n_force,), N
         Planned final force before and after the event.
+    steps : tuple of int
+        Control steps whose measured force was conditioned on (``window_points > 1``: the window's,
+        ending with ``step``).
     """
 
     t: float
@@ -56,6 +59,7 @@ class ReplanEvent:
     new_target: np.ndarray
     old_force_target: np.ndarray
     new_force_target: np.ndarray
+    steps: tuple = ()
 
 
 def select_dims(deviations: np.ndarray, coverage: float) -> np.ndarray:
@@ -111,6 +115,13 @@ class ForceEventReplanner:
         with the plan and conditioning on it. Default ``None``: use it as given. The expected force
         of a K-basis model holds nothing faster than its basis spacing (:func:`basis_bandwidth_hz`),
         so contact chatter above that rate only makes events fire on noise.
+    window_s : float, default 0.0, s
+        Condition each event on the measured force of the chosen dims at the event's step and at
+        steps ``window_s / (window_points - 1)`` apart before it, over the last ``window_s``, but none
+        at or before the previous event's step, whose force the accumulated model has already seen
+        (a shorter history gives fewer points). Default 0: the event's step only, as in the paper.
+    window_points : int, default 1
+        Most steps conditioned on per event.
 
     Attributes
     ----------
@@ -124,7 +135,7 @@ class ForceEventReplanner:
     def __init__(self, model: FAProDMP, T=None, delta_n: float = 5.0, coverage: float = 0.5,
                  gamma_per_s: float = 20.0, t_mix_offset_s: float = 0.075, refractory_s: float = 0.2,
                  force_noise=None, accumulate: bool = True, record: bool = False,
-                 force_lowpass_hz: float | None = None):
+                 force_lowpass_hz: float | None = None, window_s: float = 0.0, window_points: int = 1):
         if not isinstance(model, FAProDMP):
             raise ValueError(f"ForceEventReplanner needs an FAProDMP, got {type(model).__name__}")
         model._check_fitted()
@@ -152,6 +163,9 @@ class ForceEventReplanner:
         if force_lowpass_hz is not None and not force_lowpass_hz > 0:
             raise ValueError(f"force_lowpass_hz must be > 0 Hz or None, got {force_lowpass_hz}")
         self.force_lowpass_hz = None if force_lowpass_hz is None else float(force_lowpass_hz)
+        if not window_s >= 0 or int(window_points) < 1:
+            raise ValueError(f"need window_s >= 0 s and window_points >= 1, got {window_s} and {window_points}")
+        self.window_s, self.window_points = float(window_s), int(window_points)
         self._a = 1.0 if force_lowpass_hz is None else 1.0 - math.exp(-2.0 * math.pi * force_lowpass_hz * self.dt)
         self._precompute()
         self.reset()
@@ -193,6 +207,9 @@ class ForceEventReplanner:
         self._t_last = -math.inf
         self._dev = np.empty(self._F)
         self._f = None  # low-passed force, N
+        self._k_last = -1  # step of the previous event
+        # measured (low-passed) force per control step, N; only kept when a window is used
+        self._f_seen = np.full((len(self.T), self._F), np.nan) if self.window_points > 1 else None
 
     # ------------------------------------------------------------------ hot path
     def index(self, t: float) -> int:
@@ -231,6 +248,8 @@ class ForceEventReplanner:
             else:
                 self._f += self._a * (f_measured - self._f)
             f_measured = self._f
+        if self._f_seen is not None:
+            self._f_seen[k] = f_measured
         dev = self._dev
         np.subtract(self.forces[k], f_measured, out=dev)
         np.abs(dev, out=dev)
@@ -251,23 +270,31 @@ class ForceEventReplanner:
         f_sel = np.asarray(f_measured, dtype=float)[dims]
         mu, Sigma, anchor = (self._mu, self._Sigma, self._anchor) if self.accumulate else self._prior
         s0, Phi0, dPhi0, y0, yd0 = anchor
-        # observation rows of the chosen force dims at step k, under the conditioning anchor
-        xi1, xi2, dxi1, dxi2 = _xi_scalar(float(self._s[k]) - s0, self.model.alpha)
-        h = self._Phi[k] - xi1 * Phi0 - xi2 * dPhi0
-        hv = self._dPhi[k] - dxi1 * Phi0 - dxi2 * dPhi0
+        # observation rows of the chosen force dims at the window's steps (the last is k), under the
+        # conditioning anchor
+        steps, f_obs = self._window(k, f_sel, dims)
         cols = D + dims  # model dims of the chosen forces
         m = len(dims)
-        SHt = np.empty((mu.size, m))
-        for j, c in enumerate(cols):
-            SHt[:, j] = Sigma[:, c * K1:(c + 1) * K1] @ h
-        S = np.empty((m, m))
-        for j, c in enumerate(cols):
-            S[j] = h @ SHt[c * K1:(c + 1) * K1]
-        S[np.diag_indices(m)] += self.force_noise[dims]
+        n_obs = len(steps) * m
+        SHt = np.empty((mu.size, n_obs))
+        H = []
+        pred = np.empty(n_obs)
         Mu = mu.reshape(-1, K1)
-        pred = xi1 * y0[cols] + xi2 * tau * yd0[cols] + Mu[cols] @ h
-        Kt = np.linalg.solve(S, SHt.T)  # (m, p)
-        mu_new = mu + (f_sel - pred) @ Kt
+        for i, kj in enumerate(steps):
+            xi1, xi2, dxi1, dxi2 = _xi_scalar(float(self._s[kj]) - s0, self.model.alpha)
+            h = self._Phi[kj] - xi1 * Phi0 - xi2 * dPhi0
+            H.append(h)
+            for j, c in enumerate(cols):
+                SHt[:, i * m + j] = Sigma[:, c * K1:(c + 1) * K1] @ h
+            pred[i * m:(i + 1) * m] = xi1 * y0[cols] + xi2 * tau * yd0[cols] + Mu[cols] @ h
+        S = np.empty((n_obs, n_obs))
+        for i, h in enumerate(H):
+            for j, c in enumerate(cols):
+                S[i * m + j] = h @ SHt[c * K1:(c + 1) * K1]
+        S[np.diag_indices(n_obs)] += np.tile(self.force_noise[dims], len(steps))
+        hv = self._dPhi[k] - dxi1 * Phi0 - dxi2 * dPhi0  # xi terms and h are those of step k
+        Kt = np.linalg.solve(S, SHt.T)  # (n_obs, p)
+        mu_new = mu + (f_obs - pred) @ Kt
         Sigma_new = Sigma - SHt @ Kt
         Theta = mu_new.reshape(-1, K1)  # (n_dims, K1)
         # new anchor at step k: current state for positions, conditioned forces continue
@@ -297,11 +324,28 @@ class ForceEventReplanner:
         Yo += w * diff
         self._mu, self._Sigma = mu_new, Sigma_new
         self._anchor = (float(self._s[k]), Phik, dPhik, y_new, yd_new)
-        self._t_last = t
+        self._t_last, self._k_last = t, k
         self.events.append(ReplanEvent(t=float(t), step=k, deviations=dev, total=float(total),
                                        dims=tuple(int(d) for d in dims), measured=f_sel,
                                        old_target=old_target, new_target=self.positions[-1].copy(),
-                                       old_force_target=old_ft, new_force_target=self.forces[-1].copy()))
+                                       old_force_target=old_ft, new_force_target=self.forces[-1].copy(),
+                                       steps=tuple(steps)))
+
+    def _window(self, k: int, f_sel: np.ndarray, dims: np.ndarray) -> tuple[list, np.ndarray]:
+        """Steps (ending with ``k``) and measured forces of the chosen dims to condition an event on."""
+        if self._f_seen is None:
+            return [k], f_sel
+        # every window_s / (window_points - 1) back from k, while inside the window, after the
+        # previous event (accumulated) and seen; a short history gives fewer points, never crowded
+        # ones (points a few steps apart would condition on the force's noisy slope)
+        stride = max(1, int(round(self.window_s / self.dt / (self.window_points - 1))))
+        k0 = k - int(round(self.window_s / self.dt))
+        if self.accumulate:
+            k0 = max(k0, self._k_last + 1)
+        back = [k - i * stride for i in range(1, self.window_points)]
+        steps = [j for j in reversed(back) if j >= max(k0, 0) and not np.isnan(self._f_seen[j, 0])] + [k]
+        f_obs = np.concatenate([self._f_seen[j, dims] for j in steps[:-1]] + [f_sel])
+        return steps, f_obs
 
     def conditioned_model(self) -> FAProDMP:
         """The model after the events so far (weights and anchor; the blend is not included)."""

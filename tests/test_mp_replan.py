@@ -165,3 +165,41 @@ def test_basis_bandwidth_is_one_spacing(model):
     assert basis_bandwidth_hz(model) == pytest.approx((model.n_basis - 1) / model.tau)
     with pytest.raises(ValueError, match="force_lowpass_hz"):
         ForceEventReplanner(model, force_lowpass_hz=0.0)
+
+
+def test_window_event_equals_batch_conditioning_on_the_window(model):
+    # the first event conditions on the window's measured forces at once: the same as conditioning
+    # the model on those times through the public API, then replanning from the state
+    rp = ForceEventReplanner(model, delta_n=1.0, force_noise=1e-3, window_s=0.1, window_points=5)
+    k = 450
+    rng = np.random.default_rng(3)
+    for j in range(k - 150, k):  # below δ: no event, but the window remembers the forces
+        rp.step(rp.T[j], rp.forces[j] + rng.uniform(-0.3, 0.3, 3))
+    assert rp.events == []
+    old_Y = rp.Y.copy()
+    f = rp.forces[k] + np.array([0.2, -0.3, -6.0])
+    state = (rp.positions[k].copy(), rp.velocities[k].copy())
+    assert rp.step(rp.T[k], f, state)[2]
+    ev = rp.events[-1]
+    assert ev.steps == (k - 100, k - 75, k - 50, k - 25, k) and ev.dims == (2,)
+    seen = rp._f_seen[list(ev.steps), 2]
+    assert seen[-1] == f[2]
+    cond = model.condition(rp.T[list(ev.steps)], forces=seen[:, None], force_dims=[2], force_noise=1e-3)
+    t = rp.T[k]
+    y0 = np.r_[state[0], cond.mean([t])[0, 3:]]
+    yd0 = np.r_[state[1], cond.mean([t], 1)[0, 3:]]
+    new = cond.replan(t, y0, yd0).mean(rp.T[k:])
+    np.testing.assert_allclose(rp.Y[k:], old_Y[k:] + rp._w[:len(new), None] * (new - old_Y[k:]), atol=1e-9)
+
+
+def test_window_of_a_later_event_starts_after_the_previous_event(model):
+    rp = ForceEventReplanner(model, delta_n=1.0, refractory_s=0.05, window_s=0.5, window_points=6)
+    for k in range(300, 420):
+        rp.step(rp.T[k], rp.forces[k] + 5.0)
+    first, second = rp.events[0], rp.events[1]
+    assert first.steps[0] == 300  # nothing seen before the first step
+    assert min(second.steps) > first.step and second.steps[-1] == second.step
+    # one window point is the default: the event's step alone (the paper's rule)
+    rp1 = ForceEventReplanner(model, delta_n=1.0)
+    rp1.step(rp1.T[400], rp1.forces[400] + 5.0)
+    assert rp1.events[0].steps == (400,)

@@ -26,6 +26,9 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   ... from prior, contact per setup 35/35                   10/14 / 0/28 / 0/14   -> 45
   ================================  ======================  ========================================
 
+  Session 4 added two candidates that condition each event on a 0.2 s window of 5 or 9 force
+  steps (``window_s``, ``window_points``): 35/35 and 12/14 / 0/28 / 14/14 each, 61, a tie, so
+  the single step stays (docs/experiments.md, "Row 4 and a window of force samples").
   Rule: the most validation successes in all (ties to the earlier candidate). The
   demonstration-setup cases train and run on one setup (no adaptation); the held-out runs are the
   protocols of experiments 2, 3 and row 4 with other root seeds than Table I and the sweep (seed
@@ -86,6 +89,11 @@ class MethodHyperParams:
     ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``
     (:func:`faprodmp.basis_bandwidth_hz`, about 3.5 Hz on a 5.5 s plan), since the expected force
     holds nothing faster; ``"none"`` -- the sensor's force as it comes."""
+    window_s: float = 0.0
+    """Each event conditions on the measured force over this window before it, s (0: the event's
+    step only, as in the paper; :class:`faprodmp.ForceEventReplanner`)."""
+    window_points: int = 1
+    """Steps of that window conditioned on."""
     align: str = "contact"
     """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every
     demonstration piecewise linearly so that its first contact falls on the mean contact time;

@@ -207,7 +207,8 @@ def make_replanner(model, T: np.ndarray, hp: MethodHyperParams = HYPER):
     return mp.ForceEventReplanner(model, T=T, delta_n=hp.delta_n, coverage=hp.coverage,
                                   gamma_per_s=hp.gamma_per_s, t_mix_offset_s=hp.t_mix_offset_s,
                                   refractory_s=hp.refractory_s, force_noise=hp.force_noise_n2,
-                                  force_lowpass_hz=lowpass, accumulate=hp.accumulate)
+                                  force_lowpass_hz=lowpass, accumulate=hp.accumulate,
+                                  window_s=hp.window_s, window_points=hp.window_points)
 
 
 def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: MethodHyperParams = HYPER,

@@ -59,7 +59,15 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
                   dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=False, align="duration"),
               "δ 5 N, (2 N)², basis low-pass, from the prior, contact per setup":
                   dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=False,
-                       align="setup_contact")}
+                       align="setup_contact"),
+              "δ 5 N, (2 N)², basis low-pass, 0.2 s window of 5": dict(
+                  delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                  window_s=0.2, window_points=5),
+              "δ 5 N, (2 N)², basis low-pass, 0.2 s window of 9": dict(
+                  delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                  window_s=0.2, window_points=9)}
+#: Fields every candidate that does not name them takes (the paper's single-sample event).
+_DEFAULTS = dict(window_s=0.0, window_points=1)
 
 
 def _demos(experiment: str, seed: int, run_fn, target_fn):
@@ -87,7 +95,7 @@ def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDI
     cs = cases(run_fn, target_fn, seed)
     res = {}
     for label, kw in candidates.items():
-        hp = dataclasses.replace(HYPER, **kw)
+        hp = dataclasses.replace(HYPER, **(_DEFAULTS | kw))
         for name, demos, cfg, run in cs:
             data = M.training_set(demos, align=hp.align)
             model = M.fit_model("FA-ProDMP", data, hp)
@@ -106,7 +114,7 @@ def validate_heldout(run_fn, target_fn, seed: int, candidates=CANDIDATES, out=sy
     """FA-ProDMP successes per candidate and adaptation protocol, with root seed ``seed``."""
     res = {}
     for label, kw in candidates.items():
-        hp = dataclasses.replace(HYPER, **kw)
+        hp = dataclasses.replace(HYPER, **(_DEFAULTS | kw))
         for e in HELDOUT_EXPERIMENTS:
             r = protocol.run_experiment(e, protocol.table_config(e), seed, run_fn, target_fn,
                                         methods=("FA-ProDMP",), hp=hp)
