@@ -52,8 +52,8 @@ class FAProDMP(ProDMP):
         Observation noise of force conditioning, (2 N)². Near-exact force conditioning, (0.1 N)²,
         ran away in closed loop in our feasibility study; (2 N)² was stable. Use a small value only
         to reproduce a force exactly (e.g. in tests).
-    n_basis, tau, delay, alpha, alpha_phase, bandwidth, dt, ridge
-        As for :class:`~faprodmp.ProDMP` (defaults 20, 1 s, 0 s, 25, 2, 2, 1e-3 s, 1e-9).
+    n_basis, tau, delay, alpha, alpha_phase, bandwidth, dt, ridge, velocity_window_s
+        As for :class:`~faprodmp.ProDMP` (defaults 20, 1 s, 0 s, 25, 2, 2, 1e-3 s, 1e-9, 0.05 s).
     """
 
     kind = "FAProDMP"
@@ -62,7 +62,8 @@ class FAProDMP(ProDMP):
                  force_names: Sequence[str] | None = None, position_floor=1e-8, force_floor=1e-2,
                  position_noise=DEFAULT_POSITION_NOISE_M2, force_noise=DEFAULT_FORCE_NOISE_N2,
                  n_basis: int = 20, tau: float = 1.0, delay: float = 0.0, alpha: float = 25.0,
-                 alpha_phase: float = 2.0, bandwidth: float = 2.0, dt: float = 1e-3, ridge: float = 1e-9):
+                 alpha_phase: float = 2.0, bandwidth: float = 2.0, dt: float = 1e-3, ridge: float = 1e-9,
+                 velocity_window_s: float = 0.05):
         if int(n_pos) < 0 or int(n_force) < 1:
             raise ValueError(f"need n_pos >= 0 and n_force >= 1, got {n_pos} and {n_force}")
         self.n_pos, self.n_force = int(n_pos), int(n_force)
@@ -79,7 +80,7 @@ class FAProDMP(ProDMP):
         names = [f"pos_{n}" for n in self.position_names] + [f"force_{n}" for n in self.force_names]
         super().__init__(self.n_pos + self.n_force, n_basis=n_basis, tau=tau, delay=delay, alpha=alpha,
                          alpha_phase=alpha_phase, bandwidth=bandwidth, dt=dt, ridge=ridge,
-                         cov_floor=floor, names=names)
+                         cov_floor=floor, names=names, velocity_window_s=velocity_window_s)
         self.position_noise = per_dim(position_noise, self.n_pos, "position_noise")
         self.force_noise = per_dim(force_noise, self.n_force, "force_noise")
 

@@ -44,9 +44,39 @@ def bc_basis(basis: ProDMPBasis, s: np.ndarray, s0: float) -> tuple[np.ndarray, 
     return Hp, Hv, xi1, xi2, dxi1, dxi2
 
 
+#: Default span of the initial-velocity fit, s (:func:`initial_velocity`).
+VELOCITY_WINDOW_S = 0.05
+
+
+def initial_velocity(T: np.ndarray, Y: np.ndarray, window_s: float = VELOCITY_WINDOW_S) -> np.ndarray:
+    """Least-squares slope of the samples within ``window_s`` of the first, units/s.
+
+    Why not the first finite difference: on a 1 kHz force signal with 0.3 N of noise that
+    difference has a std of about 420 N/s, and the boundary term ξ₂τẏ₀ of a ProDMP turns it into a
+    transient of several newtons that the K-basis weights cannot cancel. At least the first two
+    samples are used, so ``window_s = 0`` gives exactly the first finite difference.
+
+    Parameters
+    ----------
+    T : ndarray, shape (n_steps,), s
+    Y : ndarray, shape (..., n_steps, n_dims)
+    window_s : float, s
+
+    Returns
+    -------
+    ndarray, shape (..., n_dims)
+    """
+    T = np.asarray(T, dtype=float)
+    n = max(2, int(np.searchsorted(T, T[0] + window_s * (1 + 1e-9), side="right")))
+    t = T[:n] - T[:n].mean()
+    Yw = np.asarray(Y, dtype=float)[..., :n, :]
+    return np.einsum("i,...id->...d", t, Yw - Yw.mean(axis=-2, keepdims=True)) / (t @ t)
+
+
 def fit_prodmp_weights(basis: ProDMPBasis, T: np.ndarray, Y: np.ndarray, ridge: float,
-                       yd0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Ridge fit of one demonstration, boundary conditions taken from its first two samples.
+                       yd0: np.ndarray | None = None,
+                       velocity_window_s: float = VELOCITY_WINDOW_S) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ridge fit of one demonstration, boundary conditions from its first sample and first slope.
 
     Parameters
     ----------
@@ -54,17 +84,18 @@ def fit_prodmp_weights(basis: ProDMPBasis, T: np.ndarray, Y: np.ndarray, ridge: 
     Y : ndarray, shape (n_steps, n_dims)
     ridge : float
     yd0 : ndarray, shape (n_dims,), optional
-        Known initial velocity, units/s; default the finite difference of the first two samples.
+        Known initial velocity, units/s; default :func:`initial_velocity` over
+        ``velocity_window_s``.
 
     Returns
     -------
     theta : ndarray, shape (n_dims * (K + 1),)
         ``[w_1..w_K, g]`` per dimension, dimension-major.
     y0, yd0 : ndarray, shape (n_dims,)
-        Initial position and velocity (finite difference of the first two samples, per s).
+        Initial position (first sample) and velocity, per s.
     """
     y0 = Y[0]
-    yd0 = (Y[1] - Y[0]) / (T[1] - T[0]) if yd0 is None else np.asarray(yd0, dtype=float)
+    yd0 = initial_velocity(T, Y, velocity_window_s) if yd0 is None else np.asarray(yd0, dtype=float)
     s = basis.scaled_time(T)
     Hp, _, xi1, xi2, _, _ = bc_basis(basis, s, s[0])
     target = Y - xi1[:, None] * y0 - xi2[:, None] * (basis.tau * yd0)
@@ -111,6 +142,9 @@ class ProDMP(GaussianPrimitive):
         The same for velocities; defaults to ``cov_floor / tau**2``.
     names : sequence of str, optional
         Names of the dimensions (used by I/O, plots and the CLI).
+    velocity_window_s : float, default 0.05, s
+        Each demonstration's initial velocity is the least-squares slope over this span
+        (:func:`initial_velocity`); 0 takes the first finite difference.
 
     Attributes
     ----------
@@ -132,9 +166,12 @@ class ProDMP(GaussianPrimitive):
     def __init__(self, n_dims: int, n_basis: int = 20, tau: float = 1.0, delay: float = 0.0,
                  alpha: float = 25.0, alpha_phase: float = 2.0, bandwidth: float = 2.0,
                  dt: float = 1e-3, ridge: float = 1e-9, cov_floor=1e-8, vel_cov_floor=None,
-                 names: Sequence[str] | None = None):
+                 names: Sequence[str] | None = None, velocity_window_s: float = VELOCITY_WINDOW_S):
         if not dt > 0:
             raise ValueError(f"dt must be > 0 s, got {dt}")
+        if not velocity_window_s >= 0:
+            raise ValueError(f"velocity_window_s must be >= 0 s, got {velocity_window_s}")
+        self.velocity_window_s = float(velocity_window_s)
         self._init_common(n_dims, n_basis, tau, cov_floor, vel_cov_floor, names, ridge)
         self.delay, self.alpha = float(delay), float(alpha)
         self.alpha_phase, self.bandwidth, self.dt = float(alpha_phase), float(bandwidth), float(dt)
@@ -151,14 +188,15 @@ class ProDMP(GaussianPrimitive):
         return dict(n_dims=self.n_dims, n_basis=self.n_basis, tau=self.tau, delay=self.delay,
                     alpha=self.alpha, alpha_phase=self.alpha_phase, bandwidth=self.bandwidth,
                     dt=self.dt, ridge=self.ridge, cov_floor=self.cov_floor.tolist(),
-                    vel_cov_floor=self.vel_cov_floor.tolist(), names=self.names)
+                    vel_cov_floor=self.vel_cov_floor.tolist(), names=self.names,
+                    velocity_window_s=self.velocity_window_s)
 
     # ------------------------------------------------------------------ learning
     def fit(self, T, Y, yd0=None) -> "ProDMP":
         """Fit the weight distribution from demonstrations.
 
         Each demonstration is fitted by ridge regression with its own boundary conditions (first
-        sample and first finite-difference velocity); the distribution is the sample mean and
+        sample and :func:`initial_velocity` over ``velocity_window_s``); the distribution is the sample mean and
         unbiased covariance of the weights.
 
         Parameters
@@ -166,7 +204,7 @@ class ProDMP(GaussianPrimitive):
         T : ndarray, shape (n_steps,) or (n_demos, n_steps) or list of arrays, s
         Y : ndarray, shape (n_demos, n_steps, n_dims) or list of (n_steps_i, n_dims) arrays
         yd0 : ndarray, shape (n_demos, n_dims), optional, units/s
-            Known initial velocities; default the finite difference of the first two samples.
+            Known initial velocities; default :func:`initial_velocity` of each demonstration.
 
         Returns
         -------
@@ -194,7 +232,7 @@ class ProDMP(GaussianPrimitive):
             T = Ts[0]
             Y = np.stack(Ys)  # (N, n, D)
             y0 = Y[:, 0]
-            yd0 = (Y[:, 1] - Y[:, 0]) / (T[1] - T[0]) if yd0_known is None else yd0_known
+            yd0 = initial_velocity(T, Y, self.velocity_window_s) if yd0_known is None else yd0_known
             s = self._basis.scaled_time(T)
             Hp, _, xi1, xi2, _, _ = bc_basis(self._basis, s, s[0])
             target = Y - xi1[None, :, None] * y0[:, None] - xi2[None, :, None] * (self.tau * yd0[:, None])
@@ -203,7 +241,7 @@ class ProDMP(GaussianPrimitive):
             W = theta.reshape(self.n_weights_per_dim, N, D).transpose(1, 2, 0).reshape(N, -1)
             return W, y0, yd0
         out = [fit_prodmp_weights(self._basis, t, y, self.ridge,
-                                  None if yd0_known is None else yd0_known[i])
+                                  None if yd0_known is None else yd0_known[i], self.velocity_window_s)
                for i, (t, y) in enumerate(zip(Ts, Ys))]
         return tuple(np.stack(a) for a in zip(*out))
 

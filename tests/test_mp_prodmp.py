@@ -195,3 +195,26 @@ def test_errors_are_clear():
     m, _, _ = fitted_model()
     with pytest.raises(ValueError, match="unknown dimension 'q'"):
         m.condition(0.5, [1.0], dims=["q"])
+
+
+def test_initial_velocity_is_the_least_squares_slope():
+    from faprodmp.prodmp import initial_velocity
+    T = np.arange(200) * 1e-3
+    a, b, c = 0.3, -2.0, 40.0
+    # a line: exact; window 0: the first finite difference
+    line = (a + b * T)[:, None]
+    assert initial_velocity(T, line, 0.05)[0] == pytest.approx(b, rel=1e-12)
+    quad = (c * T ** 2)[:, None]
+    assert initial_velocity(T, quad, 0.0)[0] == pytest.approx(c * 1e-3, rel=1e-12)
+    # a parabola over n equally spaced samples t_i = i h: slope = c (n - 1) h (closed form of
+    # cov(t, t^2) / var(t) = c (t_max + t_min))
+    n = 51  # 0.05 s window at 1 kHz, both ends included
+    assert initial_velocity(T, quad, 0.05)[0] == pytest.approx(c * (n - 1) * 1e-3, rel=1e-9)
+    # white noise of std sigma: the slope's std is sigma / sqrt(sum (t - mean t)^2)
+    rng = np.random.default_rng(0)
+    sigma = 0.3
+    noise = rng.normal(0, sigma, (4000, len(T), 1))
+    est = initial_velocity(T, noise, 0.05)[:, 0]
+    t = T[:n] - T[:n].mean()
+    assert est.std() == pytest.approx(sigma / np.sqrt(t @ t), rel=0.05)
+    assert np.std(noise[:, 1, 0] - noise[:, 0, 0]) / 1e-3 > 20 * est.std()  # why not the difference

@@ -62,7 +62,7 @@ FAMILY_NAMES = ("vertical", "tilt 30° yaw 90°", "tilt 60° yaw 270°", "horizo
 GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12))
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
-CODE_VERSION = 4
+CODE_VERSION = 5
 """Bump when a change of the experiment code changes results (part of the cache key)."""
 
 
