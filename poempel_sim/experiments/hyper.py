@@ -10,8 +10,29 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   before the replanner compares it with the plan (``force_lowpass = "basis"``, about 3.5 Hz on a
   5.5 s plan): the expected force of a K = 20 model holds nothing faster, while the scene's squeezed
   ridge stick-slips with 5–15 N of chatter at tens of hertz. The training set's time base is the
-  first contact (``align = "contact"``). Chosen on validation runs only (:mod:`.validation`),
-  FA-ProDMP successes, third validation (after the horizontal experiment 3, the operator's
+  first contact (``align = "contact"``). **Each event conditions on the measured force at 5
+  steps of the last 0.2 s** (``window_s = 0.2``, ``window_points = 5``; the paper conditions on the
+  event's step alone), chosen by the fourth validation (session 4, after ``ProDMP`` began taking
+  each demonstration's initial velocity from a 50 ms least-squares slope), FA-ProDMP successes,
+  held-out seeds 1000, 1001, 1006 and 1007:
+
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
+                                    (5 cases × 7 runs)      exp. 2 / exp. 3 / row 4
+  ================================  ======================  ========================================
+  one step per event (the third     35/35                   24/28 / 0/56 / 14/28  -> 38 held out
+  validation's choice)
+  0.2 s window of 5 steps           35/35                   22/28 / 0/56 / 21/28  -> 43 (chosen)
+  0.2 s window of 9 steps           34/35 (firm, own 6/7)   25/28 / 0/56 / 21/28  -> 46, excluded
+  ================================  ======================  ========================================
+
+  Rule (:mod:`.validation`): the most held-out successes among the candidates that pass every
+  demonstration-setup case. Counting everything instead, the window of 9 would score 80 against
+  78. The window was developed on row-4 diagnosis runs with seeds 1000–1005 (1002–1005 are not
+  validation seeds); seeds 1006 and 1007 were added before any candidate ran on them. The other
+  candidates of the third validation (35–47 there) were not run again.
+
+  Third validation (after the horizontal experiment 3, the operator's
   approach speed and the raised socket holder changed every demonstration):
 
   ================================  ======================  ========================================
@@ -26,10 +47,8 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   ... from prior, contact per setup 35/35                   10/14 / 0/28 / 0/14   -> 45
   ================================  ======================  ========================================
 
-  Session 4 added two candidates that condition each event on a 0.2 s window of 5 or 9 force
-  steps (``window_s``, ``window_points``): 35/35 and 12/14 / 0/28 / 14/14 each, 61, a tie, so
-  the single step stays (docs/experiments.md, "Row 4 and a window of force samples").
-  Rule: the most validation successes in all (ties to the earlier candidate). The
+  Rule then: the most validation successes in all (ties to the earlier candidate); it agreed with
+  the module's rule. The
   demonstration-setup cases train and run on one setup (no adaptation); the held-out runs are the
   protocols of experiments 2, 3 and row 4 with other root seeds than Table I and the sweep (seed
   0), so other demonstrations and executions.
@@ -89,10 +108,10 @@ class MethodHyperParams:
     ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``
     (:func:`faprodmp.basis_bandwidth_hz`, about 3.5 Hz on a 5.5 s plan), since the expected force
     holds nothing faster; ``"none"`` -- the sensor's force as it comes."""
-    window_s: float = 0.0
+    window_s: float = 0.2
     """Each event conditions on the measured force over this window before it, s (0: the event's
     step only, as in the paper; :class:`faprodmp.ForceEventReplanner`)."""
-    window_points: int = 1
+    window_points: int = 5
     """Steps of that window conditioned on."""
     align: str = "contact"
     """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every
