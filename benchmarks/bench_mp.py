@@ -95,6 +95,19 @@ def main(argv=None):
         rp.step(rp.T[1], f)
         ev0_t.append(time.perf_counter() - t0)
 
+    # the experiments' event: the force of 5 steps of the last 0.2 s (HYPER.window_s/points)
+    rpw = ForceEventReplanner(model, delta_n=1.0, refractory_s=0.2, window_s=0.2, window_points=5)
+    evw_t = []
+    for _ in range(args.repeats * 10):
+        rpw.reset()
+        for k in range(k_event - 200, k_event):  # the window's history, below δ (not timed)
+            rpw.step(rpw.T[k], rpw.forces[k])
+        f = rpw.forces[k_event] + np.array([0.0, 0.0, -12.0])
+        t0 = time.perf_counter()
+        rpw.step(rpw.T[k_event], f)
+        evw_t.append(time.perf_counter() - t0)
+    assert len(rpw.events) == 1 and len(rpw.events[0].steps) == 5
+
     rp.reset()
     F = rp.forces.copy()
     Tg = rp.T.tolist()
@@ -104,14 +117,19 @@ def main(argv=None):
     # the filtered force lags the plan and only the monitoring is timed here
     rpl = ForceEventReplanner(model, delta_n=1e9, refractory_s=0.2, force_lowpass_hz=basis_bandwidth_hz(model))
     step_lp_t = _monitoring_times(rpl, Tg, F, args.repeats)
+    rplw = ForceEventReplanner(model, delta_n=1e9, refractory_s=0.2, force_lowpass_hz=basis_bandwidth_hz(model),
+                               window_s=0.2, window_points=5)
+    step_lpw_t = _monitoring_times(rplw, Tg, F, args.repeats)
 
     print(f"faprodmp benchmark: {len(Y)} demos x 1000 points, D=3, F=3, K=20, {args.repeats} repeats")
     _row("fit (10 demos, K=20)", fit_t, REFERENCE_S["fit"], TARGET_S["fit"])
     _row("force conditioning (model API)", cond_t, REFERENCE_S["conditioning"])
     _row("replanning event at t=0.75 s", ev_t, REFERENCE_S["event"], TARGET_S["event"])
     _row("replanning event at t=0 (1000 steps)", ev0_t, REFERENCE_S["event"], TARGET_S["event"])
+    _row("replanning event, 0.2 s window of 5", evw_t, REFERENCE_S["event"], TARGET_S["event"])
     _row("per-step monitoring, no event", step_t, None, TARGET_S["step"])
     _row("per-step monitoring, force low-pass on", step_lp_t, None, TARGET_S["step"])
+    _row("per-step monitoring, low-pass + window", step_lpw_t, None, TARGET_S["step"])
 
 
 if __name__ == "__main__":
