@@ -4,8 +4,9 @@ import pytest
 
 from poempel_sim.experiments import toy1d
 from poempel_sim.experiments.geometry import toy_socket_target
-from poempel_sim.experiments.operator import (ClickDetector, Operator, OperatorParams,
-                                              collect_demonstrations, record_demonstration)
+from poempel_sim.episode_types import SimulationDiverged
+from poempel_sim.experiments.operator import (ClickDetector, DemonstrationDiverged, DemonstrationError, Operator,
+                                              OperatorParams, collect_demonstrations, record_demonstration)
 
 
 @pytest.mark.parametrize("config", ["360077", "3A0077", "D60077"])
@@ -56,6 +57,45 @@ def test_failed_demonstrations_are_discarded_and_redrawn():
         collect_demonstrations("360077", 2, np.random.default_rng(0), toy1d.run_episode, toy_socket_target,
                                p, discarded=discarded)
     assert len(discarded) == 6
+
+
+class DivergesFirst:
+    """The 1-D runner, except that its first ``n`` episodes raise ``SimulationDiverged`` as the
+    MuJoCo runner does (an arm contact deeper than 1 mm)."""
+
+    def __init__(self, n):
+        self.n, self.calls = n, 0
+
+    def __call__(self, cfg, policy, seed, **kw):
+        self.calls += 1
+        if self.calls <= self.n:
+            raise SimulationDiverged(f"episode {cfg} seed {seed} (cartesian) diverged at t = 1.000 s: "
+                                     "contact penetration 1.20 mm exceeds 1 mm (link6 / grid)")
+        return toy1d.run_episode(cfg, policy, seed, **kw)
+
+
+def test_a_diverged_demonstration_is_a_discarded_attempt():
+    discarded = []
+    demos = collect_demonstrations("360077", 2, np.random.default_rng(3), DivergesFirst(1), toy_socket_target,
+                                   discarded=discarded)
+    first_seed = int(np.random.default_rng(3).integers(2**31))
+    assert discarded == [first_seed]
+    assert all(d.success for d in demos) and first_seed not in [d.seed for d in demos]
+    # the attempts after the diverged one are the ones an undisturbed collection makes second and third
+    clean = collect_demonstrations("360077", 3, np.random.default_rng(3), toy1d.run_episode, toy_socket_target)
+    assert [d.seed for d in demos] == [d.seed for d in clean[1:]]
+
+
+def test_every_attempt_diverging_is_a_one_line_error_with_the_reason():
+    with pytest.raises(DemonstrationError) as e:
+        collect_demonstrations("360077", 2, np.random.default_rng(0), DivergesFirst(99), toy_socket_target)
+    msg = str(e.value)
+    assert "\n" not in msg and "0 of 2 demonstrations" in msg and "6 diverged" in msg and "link6 / grid" in msg
+
+
+def test_record_demonstration_reports_divergence_as_its_own_error():
+    with pytest.raises(DemonstrationDiverged, match="seed 5: episode 360077"):
+        record_demonstration("360077", 5, DivergesFirst(1), toy_socket_target)
 
 
 def test_demonstrations_vary_but_are_seeded():

@@ -39,3 +39,31 @@ def test_toy_force_drops_at_click():
     f = np.abs(ep.wrench_n[:, :3] @ tg.axis)
     assert [c.groove for c in ep.clicks] == [0, 1, 2]
     assert 5.0 < f.max() < 25.0
+
+
+def test_a_diverged_execution_is_a_recorded_failure():
+    """``run_execution`` turns the scene's SimulationDiverged into a failed execution with its
+    reason, and ``summarize`` averages errors and forces over the executions that did not diverge."""
+    from poempel_sim.episode_types import SimulationDiverged
+    from poempel_sim.experiments.geometry import toy_socket_target
+    from poempel_sim.experiments.metrics import run_execution, summarize
+
+    def hits_the_grid(cfg, policy, seed, **kw):
+        raise SimulationDiverged(f"episode {cfg} seed {seed} (cartesian) diverged at t = 2.000 s: contact "
+                                 "penetration 1.50 mm exceeds 1 mm (link6 / grid_plate)")
+
+    tg = toy_socket_target("360077")
+
+    def push(obs):  # down the bore to the target groove, then hold
+        return tg.point_at_depth(min(-0.002 + 0.008 * obs.t_s, tg.target_depth_m)), tg.quat, obs.t_s > 4.0
+
+    ep, bad = run_execution(hits_the_grid, "360077", push, 1, 5.0, method="CIC", experiment="force", seed=0, index=0)
+    assert ep is None and bad.diverged and not bad.success and bad.position_error_cm is None
+    assert "link6 / grid_plate" in bad.divergence_reason
+    ep, good = run_execution(toy1d.run_episode, "360077", push, 1, 5.0, method="CIC", experiment="force",
+                             seed=0, index=1)
+    assert ep is not None and not good.diverged
+    s = summarize([bad.to_dict(), good.to_dict()])
+    assert (s["n"], s["n_success"], s["n_diverged"]) == (2, int(good.success), 1)
+    assert s["position_error_cm_mean"] == good.position_error_cm
+    assert s["peak_force_n_max"] == good.peak_force_n

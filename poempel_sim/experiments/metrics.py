@@ -5,7 +5,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from poempel_sim.episode_types import EpisodeResult
+from poempel_sim.episode_types import EpisodeResult, SimulationDiverged
 
 
 @dataclass
@@ -19,18 +19,20 @@ class ExecutionMetrics:
         Seed of the experiment this execution belongs to.
     index : int
         Execution number within the experiment.
-    position_error_cm : float, cm
-        Final distance of the plug from the target seated pose.
+    position_error_cm : float or None, cm
+        Final distance of the plug from the target seated pose (None when the simulation diverged).
     success : bool
         Seated in the target groove, read from the simulator state (and no divergence).
-    peak_force_n : float, N
-        Peak norm of the measured force.
+    peak_force_n : float or None, N
+        Peak norm of the measured force (None when the simulation diverged).
     n_replans : int
         Replanning events (0 for open-loop methods).
     time_to_insertion_s : float or None, s
         First click of the target groove.
     diverged : bool
     replan_times_s : list of float, s
+    divergence_reason : str
+        The simulator's one-line reason when ``diverged``.
     """
 
     method: str
@@ -38,13 +40,14 @@ class ExecutionMetrics:
     config: str
     seed: int
     index: int
-    position_error_cm: float
+    position_error_cm: float | None
     success: bool
-    peak_force_n: float
+    peak_force_n: float | None
     n_replans: int
     time_to_insertion_s: float | None
     diverged: bool = False
     replan_times_s: list | None = None
+    divergence_reason: str = ""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -62,6 +65,31 @@ def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment:
                             replan_times_s=[float(e.t) for e in events])
 
 
+def run_execution(run_fn, config: str, policy, episode_seed: int, duration_s: float, *, method: str,
+                  experiment: str, seed: int, index: int) -> tuple[EpisodeResult | None, ExecutionMetrics]:
+    """Run one execution and measure it; a diverged simulation is a failed execution, not an error.
+
+    The MuJoCo runner raises :class:`SimulationDiverged` (an arm contact deeper than 1 mm, a NaN);
+    a controller that drives the arm into the fixture has failed the task, so the execution is
+    recorded as unsuccessful with ``diverged`` set and its reason, and the experiment goes on.
+
+    Returns
+    -------
+    (EpisodeResult or None, ExecutionMetrics)
+        The episode is None when it diverged.
+    """
+    try:
+        ep = run_fn(config, policy, int(episode_seed), duration_s=duration_s)
+    except SimulationDiverged as e:
+        events = list(getattr(policy, "events", []) or [])
+        return None, ExecutionMetrics(method=method, experiment=experiment, config=str(config), seed=int(seed),
+                                      index=int(index), position_error_cm=None, success=False,
+                                      peak_force_n=None, n_replans=len(events), time_to_insertion_s=None,
+                                      diverged=True, replan_times_s=[float(e.t) for e in events],
+                                      divergence_reason=str(e).splitlines()[0])
+    return ep, execution_metrics(ep, policy, method=method, experiment=experiment, seed=seed, index=index)
+
+
 def drawn_demo_fields(policy, demos) -> dict:
     """The demonstration a CIC or DMP policy drew (index and its setup); empty for the others."""
     i = getattr(policy, "info", {}).get("demo")
@@ -74,13 +102,17 @@ def summarize(rows: list[dict]) -> dict:
     Returns
     -------
     dict with n, n_success, success_rate, position_error_cm_mean/std, peak_force_n_mean/max,
-    n_replans_mean, time_to_insertion_s_mean (over successful insertions; None if none).
+    n_replans_mean, time_to_insertion_s_mean (over successful insertions; None if none), n_diverged.
+    Position errors and peak forces are averaged over the executions that did not diverge (NaN when
+    every one diverged); a diverged execution counts as a failure.
     """
     n = len(rows)
     if n == 0:
         return {"n": 0, "n_success": 0, "success_rate": float("nan")}
-    err = np.array([r["position_error_cm"] for r in rows], float)
-    peak = np.array([r["peak_force_n"] for r in rows], float)
+    err = np.array([r["position_error_cm"] for r in rows if r["position_error_cm"] is not None], float)
+    peak = np.array([r["peak_force_n"] for r in rows if r["peak_force_n"] is not None], float)
+    if err.size == 0:
+        err = peak = np.array([np.nan])
     tti = [r["time_to_insertion_s"] for r in rows if r["time_to_insertion_s"] is not None]
     ns = int(sum(bool(r["success"]) for r in rows))
     return {"n": n, "n_success": ns, "success_rate": ns / n,

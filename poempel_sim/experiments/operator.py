@@ -46,7 +46,7 @@ from typing import Callable
 import numpy as np
 
 from poempel_cad.config import Config, decode
-from poempel_sim.episode_types import EpisodeResult, Observation
+from poempel_sim.episode_types import EpisodeResult, Observation, SimulationDiverged
 
 from .geometry import SocketTarget
 
@@ -300,6 +300,14 @@ class DemonstrationError(RuntimeError):
     """The operator could not produce the demonstrations a setup needs (one-line message)."""
 
 
+class DemonstrationDiverged(DemonstrationError):
+    """One demonstration's simulation diverged (one-line message with the simulator's reason).
+
+    :func:`collect_demonstrations` treats it as a discarded attempt: a person teaching would let go
+    after a collision and start over, and the simulator's divergence (an arm contact deeper than
+    1 mm, a NaN) is our stand-in for that collision."""
+
+
 @dataclass
 class Demonstration:
     """One recorded demonstration (1 kHz): commanded pose and measured wrench.
@@ -346,9 +354,12 @@ def record_demonstration(config: str | Config, seed: int, run_fn: Callable, targ
     cfg = decode(config) if isinstance(config, str) else config
     rng = np.random.default_rng(seed)
     op = (operator_cls or Operator)(target_fn(cfg), rng, params)
-    ep = run_fn(cfg.code, op, int(rng.integers(2**31)), duration_s=duration_s)
+    try:
+        ep = run_fn(cfg.code, op, int(rng.integers(2**31)), duration_s=duration_s)
+    except SimulationDiverged as e:  # the MuJoCo runner raises, the 1-D model reports
+        raise DemonstrationDiverged(f"demonstration {cfg.code} seed {seed}: {str(e).splitlines()[0]}") from None
     if ep.diverged:
-        raise DemonstrationError(f"demonstration {cfg.code} seed {seed} diverged: {ep.divergence_reason}")
+        raise DemonstrationDiverged(f"demonstration {cfg.code} seed {seed} diverged: {ep.divergence_reason}")
     return Demonstration(cfg.code, int(seed), ep.t_s, ep.commanded_pos_m, ep.commanded_quat, ep.wrench_n,
                          ep.success, list(op.felt_clicks_s), ep)
 
@@ -360,23 +371,28 @@ def collect_demonstrations(config: str | Config, n: int, rng: np.random.Generato
     """``n`` successful demonstrations of one setup, each with a seed drawn from ``rng``.
 
     As in kinesthetic teaching, a demonstration that did not end seated in the target groove (read
-    from the simulator state) is discarded and the operator tries again with a new seed, up to
-    ``max_attempts`` (default ``3 n``) in total; then a :class:`DemonstrationError` says how many
-    succeeded.
+    from the simulator state), or whose simulation diverged (:class:`DemonstrationDiverged`), is
+    discarded and the operator tries again with a new seed, up to ``max_attempts`` (default
+    ``3 n``) in total; then a :class:`DemonstrationError` says how many succeeded and how many
+    diverged, with the last divergence's reason.
     The seeds of discarded attempts are appended to ``discarded`` when given.
     """
     max_attempts = 3 * n if max_attempts is None else max_attempts
     out: list[Demonstration] = []
-    tries = 0
+    tries, diverged, last_reason = 0, 0, ""
     while len(out) < n:
         if tries >= max_attempts:
-            raise DemonstrationError(f"only {len(out)} of {n} demonstrations of "
-                                     f"{decode(config).code if isinstance(config, str) else config.code} "
-                                     f"succeeded in {tries} attempts")
+            code = decode(config).code if isinstance(config, str) else config.code
+            why = f" ({diverged} diverged, last: {last_reason})" if diverged else ""
+            raise DemonstrationError(f"only {len(out)} of {n} demonstrations of {code} "
+                                     f"succeeded in {tries} attempts{why}")
         seed = int(rng.integers(2**31))
         tries += 1
-        d = record_demonstration(config, seed, run_fn, target_fn, params, duration_s, operator_cls)
-        if d.success:
+        try:
+            d = record_demonstration(config, seed, run_fn, target_fn, params, duration_s, operator_cls)
+        except DemonstrationDiverged as e:
+            diverged, last_reason, d = diverged + 1, str(e), None
+        if d is not None and d.success:
             out.append(d)
         elif discarded is not None:
             discarded.append(seed)

@@ -61,7 +61,7 @@ from poempel_cad.config import Config, decode
 from . import methods as M
 from .geometry import SocketTarget
 from .hyper import HYPER, MethodHyperParams
-from .metrics import drawn_demo_fields, execution_metrics
+from .metrics import drawn_demo_fields, run_execution
 from .operator import Demonstration, Operator, OperatorParams, collect_demonstrations, record_demonstration
 
 EXPERIMENT = "power_plug"
@@ -267,12 +267,12 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
         rows, traces = [], []
         for _ in range(n_exec):
             policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
-            ep = run_fn(high_cfg, policy, int(rng.integers(2**31)), duration_s=duration_s)
-            row = execution_metrics(ep, policy, method=m, experiment=EXPERIMENT, seed=seed,
-                                    index=len(rows)).to_dict() | drawn_demo_fields(policy, demos)
-            row["max_command_depth_mm"] = _max_command_depth_mm(ep, tg[high_cfg])
+            ep, metrics = run_execution(run_fn, high_cfg, policy, int(rng.integers(2**31)), duration_s,
+                                        method=m, experiment=EXPERIMENT, seed=seed, index=len(rows))
+            row = metrics.to_dict() | drawn_demo_fields(policy, demos)
+            row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
-            if keep_traces:
+            if keep_traces and ep is not None:
                 traces.append(_trace(ep, policy) | {"config": high_cfg})
                 if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                     run.extras["conditioned"] = _distributions(policy, data)
@@ -304,7 +304,8 @@ def summary_lines(run) -> list[str]:
              "replanning events (mean) | deepest command past seat mm (mean) |", "|---|---|---|---|---|---|"]
     for m, rows in run.rows.items():
         s = summarize(rows)
-        dmax = np.mean([r["max_command_depth_mm"] for r in rows])
+        depths = [r["max_command_depth_mm"] for r in rows if r["max_command_depth_mm"] is not None]
+        dmax = float(np.mean(depths)) if depths else float("nan")
         lines.append(f"| {m} | {s['n_success']}/{s['n']} | {s['position_error_cm_mean']:.3f} ± "
                      f"{s['position_error_cm_std']:.3f} | {s['peak_force_n_mean']:.1f} / {s['peak_force_n_max']:.1f} | "
                      f"{s['n_replans_mean']:.1f} | {dmax:.2f} |")

@@ -31,7 +31,7 @@ from poempel_cad.config import Config, decode
 
 from . import methods as M
 from .hyper import HYPER, MethodHyperParams
-from .metrics import drawn_demo_fields, execution_metrics
+from .metrics import drawn_demo_fields, run_execution
 from .operator import OperatorParams, collect_demonstrations
 
 #: Table I's base setup: level-3 plug (soft), four grooves 2.5 mm apart with the third as target (so
@@ -176,10 +176,10 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
         for test_cfg in des.test:
             for i in range(n_exec):
                 policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
-                ep = run_fn(test_cfg, policy, int(rng.integers(2**31)), duration_s=duration_s)
-                rows.append(execution_metrics(ep, policy, method=m, experiment=experiment, seed=seed,
-                                              index=len(rows)).to_dict() | drawn_demo_fields(policy, demos))
-                if keep_traces:
+                ep, metrics = run_execution(run_fn, test_cfg, policy, int(rng.integers(2**31)), duration_s,
+                                            method=m, experiment=experiment, seed=seed, index=len(rows))
+                rows.append(metrics.to_dict() | drawn_demo_fields(policy, demos))
+                if keep_traces and ep is not None:
                     traces.append(_trace(ep, policy) | {"config": test_cfg})
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                         run.extras["conditioned"] = _distributions(policy, data)

@@ -62,8 +62,9 @@ FAMILY_NAMES = ("vertical", "tilt 30° yaw 90°", "tilt 60° yaw 270°", "horizo
 GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12))
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
-CODE_VERSION = 5
-"""Bump when a change of the experiment code changes results (part of the cache key)."""
+CODE_VERSION = 6
+"""Bump when a change of the experiment code changes results (part of the cache key). 6: a
+diverged demonstration is a discarded attempt, so tasks that used to end on one now run."""
 
 
 def all_variants() -> list[str]:
@@ -171,8 +172,9 @@ def run_task(task: dict) -> dict:
                              methods=task["methods"], n_demos=s.n_demos, n_exec=s.n_exec,
                              duration_s=s.duration_s, hp=s.hp, operator=s.operator)
     except (RuntimeError, ValueError, SimulationDiverged) as e:
-        # the operator could not produce the demonstrations, the scene refused a setup, or a
-        # demonstration diverged: the task has no executions; the reason is kept in the cache
+        # the operator could not produce the demonstrations in 3n attempts (not seated, or
+        # diverged), the scene refused a setup, or an execution diverged: the task has no
+        # executions; the reason is kept in the cache
         return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
                 "rows": {m: [] for m in task["methods"]}, "demo_success": [], "demos_discarded": 0,
                 "error": str(e).splitlines()[0]}

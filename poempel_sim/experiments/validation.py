@@ -37,7 +37,7 @@ import numpy as np
 from . import methods as M
 from . import protocol
 from .hyper import HYPER
-from .metrics import execution_metrics
+from .metrics import run_execution
 from .operator import OperatorParams, collect_demonstrations
 
 VALIDATION_SEEDS = (1000, 1001, 1006, 1007)
@@ -102,9 +102,8 @@ def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDI
             ok = 0
             for i in range(n_exec):
                 pol = M.make_policy("FA-ProDMP", model, np.random.default_rng(5000 + i), hp, data=data)
-                ep = run(cfg, pol, 5000 + i, duration_s=20.0)
-                ok += execution_metrics(ep, pol, method="FA-ProDMP", experiment="validation", seed=seed,
-                                        index=i).success
+                ok += run_execution(run, cfg, pol, 5000 + i, 20.0, method="FA-ProDMP", experiment="validation",
+                                    seed=seed, index=i)[1].success
             res[(label, name)] = ok
             print(f"{label:34s} {name:18s} {ok}/{n_exec}", file=out, flush=True)
     return res
