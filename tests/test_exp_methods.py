@@ -155,3 +155,45 @@ def test_setup_contact_keeps_the_contact_time_of_each_setup():
     np.testing.assert_allclose(contact_phases(M.training_set(demos, align="setup_contact")),
                                [0.4, 0.4, 0.6, 0.6], atol=2e-4)
     np.testing.assert_allclose(contact_phases(M.training_set(demos, align="contact")), [0.5] * 4, atol=2e-4)
+
+
+def _ramp_demos(spec):
+    """Demonstrations (1 kHz) per (config, contact time s, duration s): the force along z steps to
+    -5 N at contact, and the position along y ramps at 8 mm/s from contact on (the push)."""
+    from poempel_sim.experiments.operator import Demonstration
+    demos = []
+    for config, tc, dur in spec:
+        t = np.arange(int(round(dur * 1e3)) + 1) * 1e-3
+        w = np.zeros((len(t), 6))
+        w[t >= tc, 2] = -5.0
+        p = np.zeros((len(t), 3))
+        p[:, 1] = np.maximum(t - tc, 0.0) * 8e-3
+        demos.append(Demonstration(config, 0, t, p, np.tile([1.0, 0, 0, 0], (len(t), 1)), w, True, []))
+    return demos
+
+
+def test_time_base_keeps_seconds_and_holds_the_end():
+    """``align="time"``: a grid as long as the longest demonstration; each one sampled at its own
+    time, holding its last sample after its end."""
+    demos = _ramp_demos([("3A3777", 2.0, 4.0), ("3A3777", 1.0, 5.0)])
+    data = M.training_set(demos, align="time")
+    assert data.T[-1] == pytest.approx(5.0)
+    k4 = int(round(4.0 / 1e-3))
+    np.testing.assert_allclose(data.positions[0, :k4 + 1, 1], demos[0].pos_m[:, 1], atol=1e-12)
+    np.testing.assert_allclose(data.positions[0, k4:, 1], 2.0 * 8e-3)  # held after its end
+    np.testing.assert_allclose(data.positions[1, :, 1], demos[1].pos_m[:, 1], atol=1e-12)
+
+
+def test_setup_time_moves_contacts_to_their_setup_mean_and_keeps_the_push_speed():
+    """``align="setup_time"``: contacts at 1.8/2.2 s (one setup) and 2.9 s (another) land on 2.0 s
+    and 2.9 s of the grid; after contact every push still advances 8 mm/s of grid time."""
+    demos = _ramp_demos([("3A3777", 1.8, 4.0), ("3A3777", 2.2, 4.0), ("3A3778", 2.9, 5.0)])
+    data = M.training_set(demos, align="setup_time")
+    contact = [float(data.T[np.argmax(np.abs(f[:, 2]) > M.CONTACT_LANDMARK_N)]) for f in data.forces]
+    np.testing.assert_allclose(contact, [2.0, 2.0, 2.9], atol=1.5e-3)
+    # longest after the shift: the 1.8 s demonstration ends at 4.0 - 1.8 + 2.0 = 4.2 s; the 2.9 s one at 5.0 s
+    assert data.T[-1] == pytest.approx(5.0)
+    for y, tc, end in zip(data.positions[:, :, 1], contact, (4.2, 3.8, 5.0)):
+        k0, k1 = int(round((tc + 0.1) / 1e-3)), int(round(min(end, tc + 1.0) / 1e-3))
+        slope = np.polyfit(data.T[k0:k1], y[k0:k1], 1)[0]
+        assert slope == pytest.approx(8e-3, rel=1e-6)

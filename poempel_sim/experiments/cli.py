@@ -73,7 +73,8 @@ def write_details(summaries: dict, runs: dict, path) -> Path:
             s = per.get(m)
             if not s:
                 continue
-            lines.append(f"| {protocol.EXPERIMENT_TITLES[e]} | {m} | {s['n_success']}/{s['n']} | "
+            diverged = f" ({s['n_diverged']} diverged)" if s.get("n_diverged") else ""
+            lines.append(f"| {protocol.EXPERIMENT_TITLES[e]} | {m} | {s['n_success']}/{s['n']}{diverged} | "
                          f"{s['position_error_cm_mean']:.3f} ± {s['position_error_cm_std']:.3f} | "
                          f"{s['peak_force_n_mean']:.1f} / {s['peak_force_n_max']:.1f} | {s['n_replans_mean']:.1f} |")
     lines.append("")

@@ -60,8 +60,8 @@ def conditioned_distributions(extras: dict, axis: np.ndarray, path, entry=None) 
     for t in d.get("event_s", []):
         for ax in axs:
             ax.axvline(t, color="k", lw=0.5, ls=":")
-    axs[0].set_ylabel("commanded depth along the socket axis (mm)")
-    axs[1].set_ylabel("force along the socket axis (N)")
+    axs[0].set_ylabel("commanded depth\nalong the socket axis (mm)")
+    axs[1].set_ylabel("force along\nthe socket axis (N)")
     axs[1].set_xlabel("time (s)")
     axs[0].legend(loc="upper left")
     axs[0].set_title("FA-ProDMP: prior and conditioned distribution (mean ± 2σ), demos in grey")

@@ -42,7 +42,7 @@ class TrainingSet:
     Attributes
     ----------
     T : ndarray, shape (n,), s
-        Grid ``0, dt, ..`` over the mean demonstration duration.
+        Grid ``0, dt, ..`` over the mean demonstration duration (real-time bases: the longest).
     positions : ndarray, shape (n_demos, n, 3), m
     forces : ndarray, shape (n_demos, n, 3), N
     quat : ndarray, shape (4,)
@@ -75,16 +75,55 @@ def _warp(d: Demonstration, u: np.ndarray, t_contact: float | None, u_contact: f
 
 
 #: Time bases of :func:`training_set`.
-ALIGNMENTS = ("contact", "setup_contact", "duration")
+ALIGNMENTS = ("contact", "setup_contact", "duration", "time", "setup_time")
+
+
+def _time_warps(demos: list[Demonstration], dt_s: float, align: str) -> tuple[np.ndarray, list]:
+    """The common grid and, per demonstration, the grid mapped to the demonstration's own time, s."""
+    if align in ("time", "setup_time"):
+        # real time: a second of the grid is a second of every demonstration
+        if align == "setup_time":
+            tc = [contact_time_s(d) for d in demos]
+            if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
+                tc = None
+        else:
+            tc = None
+        if tc is None:
+            shift = [0.0] * len(demos)
+            scale = [1.0] * len(demos)
+            t_land = [0.0] * len(demos)
+        else:
+            mean_tc = {g: float(np.mean([t for t, e in zip(tc, demos) if e.config == g]))
+                       for g in {d.config for d in demos}}
+            t_land = [mean_tc[d.config] for d in demos]
+            scale = [t / tl for t, tl in zip(tc, t_land)]  # before contact: stretched onto the landmark
+            shift = [t - tl for t, tl in zip(tc, t_land)]  # after contact: shifted, not stretched
+        end = max(d.duration_s - sh for d, sh in zip(demos, shift))
+        T = np.arange(int(round(end / dt_s)) + 1) * dt_s
+        warps = [np.where(T <= tl, T * sc, T + sh) for tl, sc, sh in zip(t_land, scale, shift)]
+        return T, warps  # beyond its end each demonstration holds its last sample (np.interp)
+    duration = float(np.mean([d.duration_s for d in demos]))
+    T = np.arange(int(round(duration / dt_s)) + 1) * dt_s
+    u = T / T[-1]
+    tc = [contact_time_s(d) for d in demos] if align != "duration" else [None] * len(demos)
+    if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
+        tc, uc = [None] * len(demos), [None] * len(demos)
+    else:
+        groups = [d.config if align == "setup_contact" else "" for d in demos]
+        phase = {g: float(np.mean([t / d.duration_s for t, d, h in zip(tc, demos, groups) if h == g]))
+                 for g in set(groups)}
+        uc = [phase[g] for g in groups]
+    return T, [_warp(d, u, t_c, u_c) for d, t_c, u_c in zip(demos, tc, uc)]
 
 
 def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "contact") -> TrainingSet:
-    """Every demonstration on the grid of the mean duration.
+    """Every demonstration on one time grid.
 
-    ``align="contact"`` (the default) warps time piecewise linearly with one landmark, the first
-    contact (:func:`contact_time_s`): each demonstration's time before contact is stretched to the
-    mean time before contact, and its time after contact to the mean time after. ``align="duration"``
-    normalises by the whole duration only, as the authors resample every demonstration to one length.
+    ``align="contact"`` (the default) puts every demonstration on the grid of the mean duration and
+    warps time piecewise linearly with one landmark, the first contact (:func:`contact_time_s`):
+    each demonstration's time before contact is stretched to the mean time before contact, and its
+    time after contact to the mean time after. ``align="duration"`` normalises by the whole
+    duration only, as the authors resample every demonstration to one length.
     Why the landmark: the operator's timing varies ±15 % over a 2-3 s approach, so with duration
     normalisation alone contact falls at normalised times ±0.3 s apart, and across demonstrations the
     force at a given time then tells more about *when* contact happened than about how hard the part
@@ -98,25 +137,23 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
     is kept. That difference is what experiment 3 is about: from one start pose the farther socket
     is touched later, and ``"contact"`` would warp exactly that away. With one setup it is
     ``"contact"``.
+
+    The real-time bases keep a second a second. Every normalised base above stretches a
+    demonstration by its own duration, and in experiment 3 the farther socket's demonstrations are
+    about 1.5 s longer, so on a normalised grid the farther socket is touched at an *earlier* phase
+    than the nearer one. ``align="time"`` samples every demonstration at its own time on a grid as
+    long as the longest, each holding its last sample after its end. ``align="setup_time"`` also
+    moves each demonstration's first contact onto the mean contact time of its setup, by
+    stretching the time before contact and shifting, not stretching, the time after it (the push
+    keeps its real speed); without a contact in every demonstration it is ``"time"``.
     """
     if len(demos) < 1:
         raise ValueError("need at least one demonstration")
     if align not in ALIGNMENTS:
         raise ValueError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r}")
-    duration = float(np.mean([d.duration_s for d in demos]))
-    T = np.arange(int(round(duration / dt_s)) + 1) * dt_s
-    u = T / T[-1]
-    tc = [contact_time_s(d) for d in demos] if align != "duration" else [None] * len(demos)
-    if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
-        tc, uc = [None] * len(demos), [None] * len(demos)
-    else:
-        groups = [d.config if align == "setup_contact" else "" for d in demos]
-        phase = {g: float(np.mean([t / d.duration_s for t, d, h in zip(tc, demos, groups) if h == g]))
-                 for g in set(groups)}
-        uc = [phase[g] for g in groups]
+    T, warps = _time_warps(demos, dt_s, align)
     P, F = [], []
-    for d, t_c, u_c in zip(demos, tc, uc):
-        td = _warp(d, u, t_c, u_c)
+    for d, td in zip(demos, warps):
         ts = d.t_s - d.t_s[0]
         P.append(np.column_stack([np.interp(td, ts, d.pos_m[:, j]) for j in range(3)]))
         F.append(np.column_stack([np.interp(td, ts, d.wrench_n[:, j]) for j in range(3)]))

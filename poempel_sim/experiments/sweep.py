@@ -310,6 +310,10 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         o = overall[m]
         lines.append(f"| {m} | {o['n_success']}/{o['n']} ({100 * o['success_rate']:.0f} %) | " + " | ".join(
             f"{o['per_experiment'][e]['n_success']}/{o['per_experiment'][e]['n']}" for e in experiments) + " |")
+    diverged = {m: overall[m].get("n_diverged", 0) for m in methods}
+    if any(diverged.values()):
+        lines += ["", "Executions whose simulation diverged (counted as failures): "
+                  + ", ".join(f"{m} {k}" for m, k in diverged.items()) + "."]
     if res.errors:
         lines += ["", f"{len(res.errors)} (variant, experiment, seed) tasks without executions:"]
         lines += [f"- {v} {e} seed {s}: {msg}" for (v, e, s), msg in sorted(res.errors.items())]
