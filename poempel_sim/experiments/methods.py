@@ -140,8 +140,8 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
 
     The real-time bases keep a second a second. Every normalised base above stretches a
     demonstration by its own duration, and in experiment 3 the farther socket's demonstrations are
-    about 1.5 s longer, so on a normalised grid the farther socket is touched at an *earlier* phase
-    than the nearer one. ``align="time"`` samples every demonstration at its own time on a grid as
+    about 1.5 s longer, so the normalised grid shrinks the difference of the contact times (Table I's
+    seed: 1.6 s in real time, 0.7 s on the grid of the mean duration). ``align="time"`` samples every demonstration at its own time on a grid as
     long as the longest, each holding its last sample after its end. ``align="setup_time"`` also
     moves each demonstration's first contact onto the mean contact time of its setup, by
     stretching the time before contact and shifting, not stretching, the time after it (the push
