@@ -82,16 +82,9 @@ def _time_warps(demos: list[Demonstration], dt_s: float, align: str) -> tuple[np
     """The common grid and, per demonstration, the grid mapped to the demonstration's own time, s."""
     if align in ("time", "setup_time"):
         # real time: a second of the grid is a second of every demonstration
-        if align == "setup_time":
-            tc = [contact_time_s(d) for d in demos]
-            if any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
-                tc = None
-        else:
-            tc = None
-        if tc is None:
-            shift = [0.0] * len(demos)
-            scale = [1.0] * len(demos)
-            t_land = [0.0] * len(demos)
+        tc = [contact_time_s(d) for d in demos] if align == "setup_time" else None
+        if tc is None or any(t is None or not 0.0 < t < d.duration_s for t, d in zip(tc, demos)):
+            t_land, scale, shift = [0.0] * len(demos), [1.0] * len(demos), [0.0] * len(demos)
         else:
             mean_tc = {g: float(np.mean([t for t, e in zip(tc, demos) if e.config == g]))
                        for g in {d.config for d in demos}}
@@ -140,9 +133,10 @@ def training_set(demos: list[Demonstration], dt_s: float = DT_S, align: str = "c
 
     The real-time bases keep a second a second. Every normalised base above stretches a
     demonstration by its own duration, and in experiment 3 the farther socket's demonstrations are
-    about 1.5 s longer, so the normalised grid shrinks the difference of the contact times (Table I's
-    seed: 1.6 s in real time, 0.7 s on the grid of the mean duration). ``align="time"`` samples every demonstration at its own time on a grid as
-    long as the longest, each holding its last sample after its end. ``align="setup_time"`` also
+    about 1.5 s longer, so the normalised grid shrinks the difference of the contact times (Table
+    I's seed: 1.6 s in real time, 0.7 s on the grid of the mean duration). ``align="time"`` samples
+    every demonstration at its own time on a grid as long as the longest, each holding its last
+    sample after its end. ``align="setup_time"`` also
     moves each demonstration's first contact onto the mean contact time of its setup, by
     stretching the time before contact and shifting, not stretching, the time after it (the push
     keeps its real speed); without a contact in every demonstration it is ``"time"``.

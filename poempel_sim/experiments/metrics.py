@@ -56,13 +56,17 @@ class ExecutionMetrics:
 def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment: str, seed: int,
                       index: int) -> ExecutionMetrics:
     """Metrics of an episode run by ``policy`` (its ``events`` give the replanning events)."""
-    events = list(getattr(policy, "events", []) or [])
+    times = _replan_times_s(policy)
     return ExecutionMetrics(method=method, experiment=experiment, config=result.config, seed=int(seed),
                             index=int(index), position_error_cm=float(result.position_error_m) * 100.0,
                             success=bool(result.success), peak_force_n=float(result.peak_force_n),
-                            n_replans=len(events), time_to_insertion_s=result.time_to_insertion_s,
-                            diverged=bool(result.diverged),
-                            replan_times_s=[float(e.t) for e in events])
+                            n_replans=len(times), time_to_insertion_s=result.time_to_insertion_s,
+                            diverged=bool(result.diverged), replan_times_s=times)
+
+
+def _replan_times_s(policy) -> list:
+    """Times of the policy's replanning events, s (none for open-loop policies)."""
+    return [float(ev.t) for ev in (getattr(policy, "events", []) or [])]
 
 
 def run_execution(run_fn, config: str, policy, episode_seed: int, duration_s: float, *, method: str,
@@ -81,11 +85,11 @@ def run_execution(run_fn, config: str, policy, episode_seed: int, duration_s: fl
     try:
         ep = run_fn(config, policy, int(episode_seed), duration_s=duration_s)
     except SimulationDiverged as e:
-        events = list(getattr(policy, "events", []) or [])
+        times = _replan_times_s(policy)
         return None, ExecutionMetrics(method=method, experiment=experiment, config=str(config), seed=int(seed),
                                       index=int(index), position_error_cm=None, success=False,
-                                      peak_force_n=None, n_replans=len(events), time_to_insertion_s=None,
-                                      diverged=True, replan_times_s=[float(e.t) for e in events],
+                                      peak_force_n=None, n_replans=len(times), time_to_insertion_s=None,
+                                      diverged=True, replan_times_s=times,
                                       divergence_reason=str(e).splitlines()[0])
     return ep, execution_metrics(ep, policy, method=method, experiment=experiment, seed=seed, index=index)
 
