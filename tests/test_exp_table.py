@@ -67,3 +67,4 @@ def test_a_diverged_execution_is_a_recorded_failure():
     assert (s["n"], s["n_success"], s["n_diverged"]) == (2, int(good.success), 1)
     assert s["position_error_cm_mean"] == good.position_error_cm
     assert s["peak_force_n_max"] == good.peak_force_n
+    assert cell(summarize([bad.to_dict()] * 7)) == "diverged ✗0/7"

@@ -129,9 +129,11 @@ def summarize(rows: list[dict]) -> dict:
 
 def cell(summary: dict) -> str:
     """Table I cell: mean position error in cm and successes: ``0.12 ✓7/7`` when every execution is
-    seated in the target groove, ``0.12 ✗0/7`` when none is, ``0.12 3/7`` in between."""
+    seated in the target groove, ``0.12 ✗0/7`` when none is, ``0.12 3/7`` in between, and
+    ``diverged ✗0/7`` when every simulation diverged (no error to average)."""
     if not summary or summary.get("n", 0) == 0:
         return "not yet run"
     k, n = summary["n_success"], summary["n"]
     mark = "✓" if k == n else "✗" if k == 0 else ""
-    return f"{summary['position_error_cm_mean']:.2f} {mark}{k}/{n}"
+    err = summary["position_error_cm_mean"]
+    return f"{'diverged' if np.isnan(err) else f'{err:.2f}'} {mark}{k}/{n}"
