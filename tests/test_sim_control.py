@@ -226,3 +226,31 @@ def test_fast_path_matches_python_controller_in_scene_insertion(capsys):
     assert abs(a.clicks[0].time_s - b.clicks[0].time_s) < 0.05
     assert abs(fa.max() - fb.max()) < 0.20 * max(fa.max(), fb.max())
     assert abs(fa[contact].mean() - fb[contact].mean()) < 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (session 5): the null-space torque leaks into the task space "
+                   "through the damped pseudo-inverse (pinv_damping 0.2) at folded postures: this move from home "
+                   "stops 0.12 m from its target, and in the scene the plug at grid (2, 8) is held about 1 mm off "
+                   "the bore axis and jams (docs/simulation.md)")
+def test_null_space_pull_does_not_move_the_flange_at_a_folded_posture(model):
+    """From home to the folded posture of the insertion at grid column 2, row 8 (joints from the
+    scene's inverse kinematics there). A null-space torque must not move the task: the flange
+    should hold its target within 0.1 mm, as it does with the null-space stiffness off."""
+    q_folded = np.array([-0.85, 0.09, 0.82, -2.82, -0.24, 2.87, 0.20])  # rad
+    data = _home(model)
+    ctl = C.CartesianImpedance(model, P.FLANGE_SITE, C.CartesianImpedanceConfig(k_trans_n_per_m=4000.0,
+                                                                               k_rot_nm_per_rad=60.0))
+    probe = mujoco.MjData(model)
+    probe.qpos[:7] = q_folded
+    xt, qt = _pose(ctl, probe)
+    errors = {}
+    for k_null in (0.0, 0.5):
+        data = _home(model)
+        ctl = C.CartesianImpedance(model, P.FLANGE_SITE, C.CartesianImpedanceConfig(
+            k_trans_n_per_m=4000.0, k_rot_nm_per_rad=60.0, k_null_nm_per_rad=k_null))
+        ctl.reset(data)
+        for _ in range(4000):
+            C.step_with(model, data, ctl, xt, qt)
+        errors[k_null] = float(np.linalg.norm(_pose(ctl, data)[0] - xt))
+    assert errors[0.0] < 1e-4  # the reference: without the null-space pull the flange holds
+    assert errors[0.5] < 1e-4
