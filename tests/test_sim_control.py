@@ -228,29 +228,26 @@ def test_fast_path_matches_python_controller_in_scene_insertion(capsys):
     assert abs(fa[contact].mean() - fb[contact].mean()) < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (session 5): the null-space torque leaks into the task space "
-                   "through the damped pseudo-inverse (pinv_damping 0.2) at folded postures: this move from home "
-                   "stops 0.12 m from its target, and in the scene the plug at grid (2, 8) is held about 1 mm off "
-                   "the bore axis and jams (docs/simulation.md)")
-def test_null_space_pull_does_not_move_the_flange_at_a_folded_posture(model):
-    """From home to the folded posture of the insertion at grid column 2, row 8 (joints from the
-    scene's inverse kinematics there). A null-space torque must not move the task: the flange
-    should hold its target within 0.1 mm, as it does with the null-space stiffness off."""
-    q_folded = np.array([-0.85, 0.09, 0.82, -2.82, -0.24, 2.87, 0.20])  # rad
-    data = _home(model)
-    ctl = C.CartesianImpedance(model, P.FLANGE_SITE, C.CartesianImpedanceConfig(k_trans_n_per_m=4000.0,
-                                                                               k_rot_nm_per_rad=60.0))
-    probe = mujoco.MjData(model)
-    probe.qpos[:7] = q_folded
-    xt, qt = _pose(ctl, probe)
-    errors = {}
-    for k_null in (0.0, 0.5):
-        data = _home(model)
-        ctl = C.CartesianImpedance(model, P.FLANGE_SITE, C.CartesianImpedanceConfig(
-            k_trans_n_per_m=4000.0, k_rot_nm_per_rad=60.0, k_null_nm_per_rad=k_null))
-        ctl.reset(data)
-        for _ in range(4000):
-            C.step_with(model, data, ctl, xt, qt)
-        errors[k_null] = float(np.linalg.norm(_pose(ctl, data)[0] - xt))
-    assert errors[0.0] < 1e-4  # the reference: without the null-space pull the flange holds
-    assert errors[0.5] < 1e-4
+def _settled_offset_mm(config: str) -> float:
+    """The scene (experiments' controller settings) moved from its start pose to hold the plug
+    6 mm before the socket entry for 4 s: distance of the tool point from its command, mm."""
+    from poempel_sim.episode import run_episode
+    from poempel_sim.experiments.backends import resolve, scene_settings
+    target = resolve("mujoco").target_fn(config).point_at_depth(-0.006)
+    ep = run_episode(config, None, 0, target_pos_m=np.tile(target, (4000, 1)), duration_s=4.0, **scene_settings())
+    return float(np.linalg.norm(ep.actual_pos_m[-1] - ep.commanded_pos_m[-1]) * 1e3)
+
+
+def test_scene_holds_a_pre_insertion_pose_at_table_one_grid_position():
+    """Reference for the xfail below: at Table I's grid (7, 7) the held pose is within 0.1 mm
+    (measured 0.04 mm)."""
+    assert _settled_offset_mm("3A0077") < 0.1
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (session 5): the null-space torque leaks into the task "
+                   "through the damped pseudo-inverse (pinv_damping 0.2) at folded postures; the tool point "
+                   "settles 1.0 mm off at grid (2, 8), and the plug jams there (docs/simulation.md)")
+def test_scene_holds_a_pre_insertion_pose_near_the_robot_base():
+    """At grid column 2, row 8 (0.37 m from the base, joint 4 at -2.82 rad) the null-space pull must
+    not move the tool point off its command either: within 0.1 mm."""
+    assert _settled_offset_mm("3A0028") < 0.1
