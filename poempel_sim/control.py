@@ -144,8 +144,11 @@ class CartesianImpedanceConfig:
     """ζ in D = 2ζ√K (same for translation and rotation), dimensionless."""
     k_null_nm_per_rad: float = 0.5
     """Null-space joint stiffness k_ns, N·m/rad; its damping is 2√k_ns N·m·s/rad."""
-    pinv_damping: float = 0.2
-    """λ of the damped pseudo-inverse used by the null-space projector."""
+    pinv_damping: float = 1e-3
+    """λ of the damped pseudo-inverse used by the null-space projector. It only guards the solve:
+    ``J^T (J J^T + λ² I)^-1 J`` is an orthogonal projector for λ → 0 at any conditioning, and a λ of
+    the order of the Jacobian's small singular values (Franka's example controller uses 0.2) lets
+    the null-space torque act on the task: 1.0 mm at grid (2, 8) with 0.2, 0.004 mm with 1e-3."""
     tau_rate_max_nm_s: float | None = 1000.0
     """Rate limit of the commanded torque (without bias), N·m/s; None disables it."""
     limit_torque: bool = True

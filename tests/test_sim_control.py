@@ -244,9 +244,6 @@ def test_scene_holds_a_pre_insertion_pose_at_table_one_grid_position():
     assert _settled_offset_mm("3A0077") < 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (session 5): the null-space torque leaks into the task "
-                   "through the damped pseudo-inverse (pinv_damping 0.2) at folded postures; the tool point "
-                   "settles 1.0 mm off at grid (2, 8), and the plug jams there (docs/simulation.md)")
 def test_scene_holds_a_pre_insertion_pose_near_the_robot_base():
     """At grid column 2, row 8 (0.37 m from the base, joint 4 at -2.82 rad) the null-space pull must
     not move the tool point off its command either: within 0.1 mm."""
