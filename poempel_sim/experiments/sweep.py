@@ -62,9 +62,10 @@ FAMILY_NAMES = ("vertical", "tilt 30° yaw 90°", "tilt 60° yaw 270°", "horizo
 GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12))
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
-CODE_VERSION = 6
+CODE_VERSION = 7
 """Bump when a change of the experiment code changes results (part of the cache key). 6: a
-diverged demonstration is a discarded attempt, so tasks that used to end on one now run."""
+diverged demonstration is a discarded attempt, so tasks that used to end on one now run. 7: the
+controller's null-space projector (damping 1e-3)."""
 
 
 def all_variants() -> list[str]:
