@@ -174,8 +174,8 @@ def run_task(task: dict) -> dict:
                              duration_s=s.duration_s, hp=s.hp, operator=s.operator)
     except (RuntimeError, ValueError, SimulationDiverged) as e:
         # the operator could not produce the demonstrations in 3n attempts (not seated, or
-        # diverged), the scene refused a setup, or an execution diverged: the task has no
-        # executions; the reason is kept in the cache
+        # diverged) or the scene refused a setup: the task has no executions; the reason is kept
+        # in the cache (a diverged execution is a recorded failure, metrics.run_execution)
         return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
                 "rows": {m: [] for m in task["methods"]}, "demo_success": [], "demos_discarded": 0,
                 "error": str(e).splitlines()[0]}
