@@ -6,8 +6,13 @@ per method and test setup, local worker processes, a fresh cache), counts the ep
 (demonstrations including the discarded attempts, and executions) and extrapolates to all 64
 variants: ``total = wall / n_subset * 64``. It also prints the success rates over the subset.
 
+Reference, measured in the same run: the same subset with every execution simulated
+(``reuse_open_loop=False``), against the default, which simulates each open-loop plan once per
+setup (:mod:`poempel_sim.experiments.openloop`). It prints both times, their ratio and whether the
+rows are identical (they must be). ``--no-reference`` skips it.
+
     python benchmarks/bench_sweep.py [--variants N] [--workers W] [--controller cartesian|fast]
-                                     [--out DIR]
+                                     [--out DIR] [--no-reference]
 
 Target: the full sweep within 60 minutes on 2 cores.
 """
@@ -37,16 +42,27 @@ def subset(n: int) -> list[str]:
     return [allv[(i * step + i) % len(allv)] for i in range(n)]
 
 
+def _rows_json(res) -> str:
+    return json.dumps({" ".join(k): v for k, v in res.rows.items()}, sort_keys=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variants", type=int, default=4)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--controller", choices=("cartesian", "fast"), default="cartesian")
     ap.add_argument("--out", default=None, help="cache/report folder (default: a temporary one)")
+    ap.add_argument("--no-reference", action="store_true", help="skip the run that simulates every execution")
     a = ap.parse_args()
     be = resolve("mujoco", controller=a.controller)
     variants = subset(a.variants)
     out = a.out or tempfile.mkdtemp(prefix="bench_sweep_")
+    ref_wall = None
+    if not a.no_reference:
+        ref_out = tempfile.mkdtemp(prefix="bench_sweep_ref_")
+        t0 = time.perf_counter()
+        ref = S.run_sweep(variants, ref_out, be.run_fn, be.target_fn, workers=a.workers, reuse_open_loop=False)
+        ref_wall = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=a.workers)
     wall = time.perf_counter() - t0
@@ -64,6 +80,11 @@ def main() -> None:
     print(f"estimate for --variants all ({len(S.all_variants())} variants): {total_min:.0f} min "
           f"on {a.workers} workers (target {TARGET_MIN:.0f} min: "
           f"{'met' if total_min <= TARGET_MIN else 'NOT met'})")
+    if ref_wall is not None:
+        same = _rows_json(ref) == _rows_json(res)
+        print(f"reference (every execution simulated): {ref_wall:.0f} s wall, estimate "
+              f"{ref_wall / len(variants) * len(S.all_variants()) / 60.0:.0f} min; open-loop reuse: "
+              f"{wall:.0f} s, ratio {wall / ref_wall:.2f}; rows identical: {same}")
     print(Path(res.paths["success_md"]).read_text())
     print(f"reports in {out}")
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from .basis import ProDMPBasis, boundary_terms
 from .gaussian import ridge_solve
-from .prodmp import bc_basis
+from .prodmp import VELOCITY_WINDOW_S, bc_basis, initial_velocity
 
 
 class DMP:
@@ -28,6 +28,10 @@ class DMP:
     dt : float, default 1e-3, s
         Control step of :meth:`step` and :meth:`open_loop`, and basis grid step.
     ridge : float, default 1e-9
+    velocity_window_s : float, default 0.05, s
+        The start velocity is the demonstration's least-squares slope over this span
+        (:func:`~faprodmp.prodmp.initial_velocity`, as :class:`~faprodmp.ProDMP` takes it); 0 takes
+        the first finite difference.
 
     Attributes
     ----------
@@ -41,12 +45,14 @@ class DMP:
     """
 
     def __init__(self, n_dims: int, n_basis: int = 20, tau: float = 1.0, alpha: float = 25.0,
-                 alpha_phase: float = 2.0, bandwidth: float = 2.0, dt: float = 1e-3, ridge: float = 1e-9):
+                 alpha_phase: float = 2.0, bandwidth: float = 2.0, dt: float = 1e-3, ridge: float = 1e-9,
+                 velocity_window_s: float = VELOCITY_WINDOW_S):
         if int(n_dims) < 1:
             raise ValueError(f"n_dims must be >= 1, got {n_dims}")
         self.n_dims, self.n_basis, self.tau, self.alpha = int(n_dims), int(n_basis), float(tau), float(alpha)
         self.alpha_phase, self.bandwidth, self.dt, self.ridge = float(alpha_phase), float(bandwidth), \
             float(dt), float(ridge)
+        self.velocity_window_s = float(velocity_window_s)
         self._basis = ProDMPBasis(self.n_basis, self.tau, 0.0, self.alpha, self.alpha_phase,
                                   self.bandwidth, self.dt)
         self.t = 0.0
@@ -65,7 +71,7 @@ class DMP:
         Y = np.asarray(Y, dtype=float).reshape(len(T), -1)
         if Y.shape[1] != self.n_dims or len(T) < 3:
             raise ValueError(f"expected Y of shape (n_steps >= 3, {self.n_dims}), got {Y.shape}")
-        self.start_y, self.start_yd = Y[0].copy(), (Y[1] - Y[0]) / (T[1] - T[0])
+        self.start_y, self.start_yd = Y[0].copy(), initial_velocity(T, Y, self.velocity_window_s)
         self.goal_y = Y[-1].copy() if goal_y is None else np.asarray(goal_y, float).reshape(self.n_dims)
         Hp, _, xi1, xi2, _, _ = bc_basis(self._basis, self._basis.scaled_time(T), 0.0)
         target = (Y - xi1[:, None] * self.start_y - xi2[:, None] * (self.tau * self.start_yd)

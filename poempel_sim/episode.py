@@ -126,7 +126,8 @@ def _quat_of_mat(mat9, out) -> np.ndarray:
 def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 0, *,
                 target_pos_m=None, target_quat=None, duration_s: float | None = None,
                 controller: str = "cartesian", controller_config=None, sensor_config=None,
-                decomposer: str = "exact", record_every: int = 1, start_pos_m=None) -> EpisodeResult:
+                decomposer: str = "exact", record_every: int = 1, start_pos_m=None,
+                keep_true_wrench: bool = False) -> EpisodeResult:
     """Run one episode from the ``home`` keyframe (pre-insertion pose), or from ``start_pos_m``.
 
     Parameters
@@ -158,6 +159,10 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         command (and, without a policy, the hold target) starts there. Used when several setups of
         one experiment must share a start pose, as a robot returning to one home pose between
         demonstrations does.
+    keep_true_wrench : bool
+        Also keep the wrench before the sensor model, at every control step, in
+        ``info["true_wrench_n"]`` (shape (steps, 6), N and N·m), so that :func:`resense` can give
+        the same episode measured with another seed's noise.
 
     Returns
     -------
@@ -243,6 +248,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     cmd_pos, cmd_quat = np.empty((n_rec, 3)), np.empty((n_rec, 4))
     act_pos, act_quat = np.empty((n_rec, 3)), np.empty((n_rec, 4))
     wrench_log = np.empty((n_rec, 6))
+    true_log = np.empty((n, 6)) if keep_true_wrench else None
     clicks: list[ClickEvent] = []
 
     tcp, sock = cs.tcp_site, cs.socket_site
@@ -308,7 +314,10 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
                                      f"t = {data.time:.3f} s: {reason}")
         # 4. sensing (kinematics and sensors of the state the step started from; MuJoCo does not
         #    recompute them after integrating, so pose and wrench are consistent)
-        wrench = smodel.step(sensor.read(data))
+        true_w = sensor.read(data)
+        if true_log is not None:
+            true_log[k] = true_w
+        wrench = smodel.step(true_w)
         f = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
         if f > peak_force:
             peak_force = f
@@ -338,7 +347,48 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         position_error_m=err, peak_force_n=float(peak_force), diverged=False, divergence_reason="",
         info={"steps": steps, "wall_s": wall, "steps_per_s": steps / wall if wall > 0 else float("inf"),
               "controller": controller, "decomposer": decomposer, "compile_s": compile_s,
-              "final_depth_m": depth, "max_penetration_m": max_pen})
+              "final_depth_m": depth, "max_penetration_m": max_pen,
+              **({"true_wrench_n": true_log[:steps].copy(), "record_every": record_every}
+                 if true_log is not None else {})})
+
+
+def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResult:
+    """The episode ``result`` measured by a sensor seeded with ``seed`` instead of its own.
+
+    The sensor model does not act on the physics, so an episode whose commands do not depend on
+    the measurement (an open-loop plan) is the same episode under every seed except for the
+    measured wrench and its peak. This runs the seed's :class:`~poempel_sim.sensing.SensorModel`
+    over the true wrench that ``run_episode(..., keep_true_wrench=True)`` kept, drawing from
+    ``np.random.default_rng(seed)`` exactly as :func:`run_episode` does, so the result is the one
+    ``run_episode`` with ``seed`` would return (``sensor_config`` must be the one it ran with).
+    Closed-loop policies that read the wrench must not be resensed: their commands would differ.
+
+    Raises
+    ------
+    ValueError
+        When ``result`` was run without ``keep_true_wrench``.
+    """
+    import dataclasses
+    from .sensing import SensorModel, SensorModelConfig
+
+    true_w = result.info.get("true_wrench_n")
+    if true_w is None:
+        raise ValueError("resense needs an episode run with keep_true_wrench=True")
+    every = int(result.info["record_every"])
+    smodel = SensorModel(SensorModelConfig() if sensor_config is None else sensor_config, 6,
+                         seed=np.random.default_rng(seed))
+    measured = np.empty((len(true_w), 6))
+    peak_force = 0.0
+    for k in range(len(true_w)):
+        w = smodel.step(true_w[k])
+        measured[k] = w
+        # the episode loop's scalar expression: a vectorised norm can differ in the last bit
+        f = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        if f > peak_force:
+            peak_force = f
+    return dataclasses.replace(result, seed=seed, wrench_n=measured[::every].copy(),
+                               peak_force_n=float(peak_force), clicks=list(result.clicks),
+                               info=dict(result.info))
 
 
 def _depth(pos, s_pos, s_mat) -> float:

@@ -92,8 +92,8 @@ def test_frozen_hyper_parameters_are_the_validated_choice():
     """HYPER holds the values of the candidate the validation chose, and nothing else differs."""
     import dataclasses
     from poempel_sim.experiments.hyper import HYPER
-    from poempel_sim.experiments.validation import CANDIDATES, CHOSEN
-    assert dataclasses.replace(HYPER, **CANDIDATES[CHOSEN]) == HYPER
+    from poempel_sim.experiments.validation import _DEFAULTS, CANDIDATES, CHOSEN
+    assert dataclasses.replace(HYPER, **(_DEFAULTS | CANDIDATES[CHOSEN])) == HYPER
     assert len(set(map(str, CANDIDATES.values()))) == len(CANDIDATES)
 
 

@@ -93,6 +93,24 @@ def test_dmp_step_by_step_matches_open_loop_and_rejects_perturbation():
     np.testing.assert_allclose(y, d.goal_y, atol=1e-4)
 
 
+def test_dmp_start_velocity_is_the_least_squares_slope_of_the_first_50_ms():
+    """Closed form: on a uniform grid over [0, w] the least-squares slope of y = a t² + b t is
+    b + a w (t² minus its line is symmetric about w/2); w = 0 is the first difference, b + a dt."""
+    T = np.arange(0.0, 1.0 + 5e-4, 1e-3)
+    a, b = 3.0, -0.4
+    Y = (a * T**2 + b * T)[:, None]
+    np.testing.assert_allclose(DMP(1).imitate(T, Y).start_yd, [b + a * 0.05], rtol=1e-9)
+    np.testing.assert_allclose(DMP(1, velocity_window_s=0.0).imitate(T, Y).start_yd, [b + a * 1e-3], rtol=1e-9)
+    # white noise σ: the slope's std is σ / sqrt(Σ(t - t̄)²) over the 51 samples, against
+    # sqrt(2) σ / dt for the first difference (closed forms), here 9.5 mm/s against 1.41 m/s
+    sigma, rng = 1e-3, np.random.default_rng(0)
+    n = 51
+    ls_std = sigma / np.sqrt(n * (n**2 - 1) / 12 * 1e-6)
+    est = np.array([[DMP(1, velocity_window_s=w).imitate(T, Y + sigma * rng.standard_normal(Y.shape)).start_yd[0]
+                     for w in (0.05, 0.0)] for _ in range(300)])
+    np.testing.assert_allclose(est.std(axis=0), [ls_std, np.sqrt(2) * sigma / 1e-3], rtol=0.15)
+
+
 def test_dmp_errors():
     with pytest.raises(ValueError, match="not fitted"):
         DMP(1).open_loop()

@@ -67,6 +67,18 @@ def scene_episode(config, policy, seed, *, duration_s=None, controller: str = SC
     return run_episode(config, policy, seed, duration_s=duration_s, **(scene_settings(controller) | kw))
 
 
+def scene_resense(result, seed: int):
+    """``result`` (run by :func:`scene_episode` with ``keep_true_wrench=True``) measured with the
+    noise of ``seed`` (:func:`poempel_sim.episode.resense`; the sensor settings do not depend on
+    the controller)."""
+    from poempel_sim.episode import resense
+    return resense(result, seed, scene_settings()["sensor_config"])
+
+
+#: Lets :class:`.openloop.OpenLoopMemo` reuse the physics of open-loop executions.
+scene_episode.resense = scene_resense
+
+
 @dataclass(frozen=True)
 class Backend:
     name: str

@@ -10,11 +10,25 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   before the replanner compares it with the plan (``force_lowpass = "basis"``, about 3.5 Hz on a
   5.5 s plan): the expected force of a K = 20 model holds nothing faster, while the scene's squeezed
   ridge stick-slips with 5–15 N of chatter at tens of hertz. The training set's time base is the
-  first contact (``align = "contact"``). **Each event conditions on the measured force at 5
-  steps of the last 0.2 s** (``window_s = 0.2``, ``window_points = 5``; the paper conditions on the
-  event's step alone), chosen by the fourth validation (session 4, after ``ProDMP`` began taking
-  each demonstration's initial velocity from a 50 ms least-squares slope), FA-ProDMP successes,
-  held-out seeds 1000, 1001, 1006 and 1007:
+  first contact (``align = "contact"``). **Each event conditions on the measured force at the
+  event's step** (``window_s = 0``, ``window_points = 1``, as in the paper), chosen by the fifth
+  validation (session 6, after session 5's fix of the controller's null-space projector changed
+  every episode), FA-ProDMP successes, held-out seeds 1000, 1001, 1006 and 1007:
+
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
+                                    (5 cases × 7 runs)      exp. 2 / exp. 3 / row 4
+  ================================  ======================  ========================================
+  one step per event                35/35                   25/28 / 0/56 / 7/28   -> 32 (chosen)
+  0.2 s window of 5 steps (the      32/35 (position a,      25/28 / 2/56 / 21/28  -> 48, excluded
+  fourth validation's choice)       own: 4/7)
+  0.2 s window of 9 steps           28/35 (firm 3/7,        23/28 / 2/56 / 21/28  -> 46, excluded
+                                    position a 4/7)
+  ================================  ======================  ========================================
+
+  The rule (:mod:`.validation`, fixed since the fourth validation) excludes a candidate that
+  breaks a demonstration-setup replay, so the window, which seats more held-out row-4 runs, is
+  out. Fourth validation (session 4, before the controller fix; it chose the window of 5):
 
   ================================  ======================  ========================================
   candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
@@ -108,10 +122,11 @@ class MethodHyperParams:
     ``"basis"`` -- a first-order filter at the model's basis bandwidth ``(K - 1)/tau``
     (:func:`faprodmp.basis_bandwidth_hz`, about 3.5 Hz on a 5.5 s plan), since the expected force
     holds nothing faster; ``"none"`` -- the sensor's force as it comes."""
-    window_s: float = 0.2
+    window_s: float = 0.0
     """Each event conditions on the measured force over this window before it, s (0: the event's
-    step only, as in the paper; :class:`faprodmp.ForceEventReplanner`)."""
-    window_points: int = 5
+    step only, as in the paper; :class:`faprodmp.ForceEventReplanner`). The fourth validation chose
+    0.2 s; the fifth excluded it (module docstring)."""
+    window_points: int = 1
     """Steps of that window conditioned on."""
     align: str = "contact"
     """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every

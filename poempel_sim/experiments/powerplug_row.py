@@ -62,6 +62,7 @@ from . import methods as M
 from .geometry import SocketTarget
 from .hyper import HYPER, MethodHyperParams
 from .metrics import drawn_demo_fields, run_execution
+from .openloop import OpenLoopMemo
 from .operator import Demonstration, Operator, OperatorParams, collect_demonstrations, record_demonstration
 
 EXPERIMENT = "power_plug"
@@ -199,7 +200,8 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
                              run_fn: Callable | None = None, keep_traces: bool = False, *,
                              base: str | Config = BASE_CONFIG, methods=M.METHODS, duration_s: float = 20.0,
                              hp: MethodHyperParams = HYPER, operator: OperatorParams = POWERPLUG_OPERATOR,
-                             target_fn: Callable = powerplug_target, progress: Callable | None = None):
+                             target_fn: Callable = powerplug_target, progress: Callable | None = None,
+                             reuse_open_loop: bool = True):
     """Run row 4 of Table I (module doc) and return a :class:`.protocol.ExperimentRun`.
 
     Parameters
@@ -221,6 +223,8 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
         Subset of :data:`~.methods.METHODS` (draws do not depend on the subset).
     progress : callable, optional
         ``progress(text)`` after every episode.
+    reuse_open_loop : bool
+        See :func:`.protocol.run_experiment`.
 
     Returns
     -------
@@ -265,9 +269,10 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
         rng = method_rngs[M.METHODS.index(m)]
         model = M.fit_model(m, data, hp) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
         rows, traces = [], []
+        run_open = OpenLoopMemo(run_fn) if reuse_open_loop else run_fn
         for _ in range(n_exec):
             policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
-            ep, metrics = run_execution(run_fn, high_cfg, policy, int(rng.integers(2**31)), duration_s,
+            ep, metrics = run_execution(run_open, high_cfg, policy, int(rng.integers(2**31)), duration_s,
                                         method=m, experiment=EXPERIMENT, seed=seed, index=len(rows))
             row = metrics.to_dict() | drawn_demo_fields(policy, demos)
             row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])

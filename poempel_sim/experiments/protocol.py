@@ -32,6 +32,7 @@ from poempel_cad.config import Config, decode
 from . import methods as M
 from .hyper import HYPER, MethodHyperParams
 from .metrics import drawn_demo_fields, run_execution
+from .openloop import OpenLoopMemo
 from .operator import OperatorParams, collect_demonstrations
 
 #: Table I's base setup: level-3 plug (soft), four grooves 2.5 mm apart with the third as target (so
@@ -134,7 +135,7 @@ def _trace(ep, policy, every: int = 10) -> dict:
 def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Callable, target_fn: Callable,
                    *, methods=M.METHODS, n_demos: int = 7, n_exec: int = 7, duration_s: float = 20.0,
                    hp: MethodHyperParams = HYPER, operator: OperatorParams = OperatorParams(),
-                   keep_traces: bool = False) -> ExperimentRun:
+                   keep_traces: bool = False, reuse_open_loop: bool = True) -> ExperimentRun:
     """Collect the demonstrations and run ``n_exec`` executions per method and test setup.
 
     Parameters
@@ -150,11 +151,16 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
         ``target_fn(config) -> SocketTarget`` for the operator.
     methods : sequence of str
         Subset of :data:`~.methods.METHODS` to run (draws do not depend on the subset).
+    reuse_open_loop : bool
+        Simulate each open-loop plan once per test setup and measure its repeats with their own
+        seeds (:class:`.openloop.OpenLoopMemo`; the rows are the same either way). False
+        simulates every execution (the reference of ``benchmarks/bench_sweep.py``).
     """
     if experiment == "power_plug":
         from .powerplug_row import run_powerplug_experiment
         return run_powerplug_experiment(seed, n_low=n_demos, n_exec=n_exec, run_fn=run_fn, keep_traces=keep_traces,
-                                        methods=methods, duration_s=duration_s, hp=hp)
+                                        methods=methods, duration_s=duration_s, hp=hp,
+                                        reuse_open_loop=reuse_open_loop)
     des = design(experiment, config, n_demos)
     if des.start is not None:
         run_fn = functools.partial(run_fn, start_from=des.start)
@@ -173,10 +179,11 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
         rng = method_rngs[M.METHODS.index(m)]
         model = M.fit_model(m, data, hp) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
         rows, traces = [], []
+        run_open = OpenLoopMemo(run_fn) if reuse_open_loop else run_fn
         for test_cfg in des.test:
             for i in range(n_exec):
                 policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
-                ep, metrics = run_execution(run_fn, test_cfg, policy, int(rng.integers(2**31)), duration_s,
+                ep, metrics = run_execution(run_open, test_cfg, policy, int(rng.integers(2**31)), duration_s,
                                             method=m, experiment=experiment, seed=seed, index=len(rows))
                 rows.append(metrics.to_dict() | drawn_demo_fields(policy, demos))
                 if keep_traces and ep is not None:

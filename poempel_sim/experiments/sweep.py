@@ -171,7 +171,8 @@ def run_task(task: dict) -> dict:
     try:
         run = run_experiment(task["experiment"], task["variant"], task["seed"], task["run_fn"], task["target_fn"],
                              methods=task["methods"], n_demos=s.n_demos, n_exec=s.n_exec,
-                             duration_s=s.duration_s, hp=s.hp, operator=s.operator)
+                             duration_s=s.duration_s, hp=s.hp, operator=s.operator,
+                             reuse_open_loop=task.get("reuse_open_loop", True))
     except (RuntimeError, ValueError, SimulationDiverged) as e:
         # the operator could not produce the demonstrations in 3n attempts (not seated, or
         # diverged) or the scene refused a setup: the task has no executions; the reason is kept
@@ -220,7 +221,8 @@ def _store(out_dir, digest, res: dict) -> int:
 
 def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callable, *, seeds=(0,),
               experiments=ADAPTATION_EXPERIMENTS, methods=METHODS, settings: SweepSettings = SweepSettings(),
-              workers: int | None = None, scheduler: str | None = None, progress=None) -> SweepResult:
+              workers: int | None = None, scheduler: str | None = None, progress=None,
+              reuse_open_loop: bool = True) -> SweepResult:
     """Run (or resume) the adaptation experiments on every variant and seed, then write the reports.
 
     Parameters
@@ -238,6 +240,8 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
     scheduler : str, optional
         Address of a running Dask distributed scheduler; the tasks then run there.
     progress : callable(done, total, text), optional
+    reuse_open_loop : bool
+        :class:`.openloop.OpenLoopMemo` (default; the same rows, fewer simulations) or not.
     """
     digest = settings.digest(run_fn, target_fn)
     res = SweepResult(list(variants), digest)
@@ -247,7 +251,8 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
         res.cached += len(methods) - len(missing)
         if missing:
             tasks.append({"variant": v, "experiment": e, "seed": int(s), "methods": missing,
-                          "settings": settings, "run_fn": run_fn, "target_fn": target_fn})
+                          "settings": settings, "run_fn": run_fn, "target_fn": target_fn,
+                          "reuse_open_loop": bool(reuse_open_loop)})
     total = len(tasks)
     done = 0
 

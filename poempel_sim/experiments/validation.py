@@ -41,8 +41,9 @@ from .metrics import run_execution
 from .operator import OperatorParams, collect_demonstrations
 
 VALIDATION_SEEDS = (1000, 1001, 1006, 1007)
-#: The candidate the rule chose (hyper.py's table): HYPER carries exactly these values.
-CHOSEN = "δ 5 N, (2 N)², basis low-pass, 0.2 s window of 5"
+#: The candidate the rule chose (hyper.py's table, fifth validation): HYPER carries exactly these
+#: values (with :data:`_DEFAULTS` for the fields the candidate does not name).
+CHOSEN = "δ 5 N, (2 N)², basis low-pass"
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
 #: Every candidate names every field it varies (``accumulate`` and ``align`` included), so that a
 #: candidate means the same setting whatever ``HYPER`` holds.

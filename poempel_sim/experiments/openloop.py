@@ -1,0 +1,81 @@
+"""Open-loop executions simulated once per plan: the same physics, measured with each seed's noise.
+
+An open-loop method (CIC, DMP, and ProMP and ProDMP executing their mean) sends a command that
+does not depend on what the sensor measures, and the sensor model does not act on the physics. Two
+executions of one plan on one setup are therefore the same episode except for the measured wrench:
+ProMP's and ProDMP's seven executions of their mean are one motion seven times, and CIC and DMP
+repeat a motion whenever they draw a demonstration again. :class:`OpenLoopMemo` simulates each
+distinct (setup, plan) once, keeps the wrench before the sensor model, and gives every later
+execution the same episode measured with its own seed
+(:func:`poempel_sim.episode.resense`). The rows are bit-identical to simulating every execution
+(``tests/test_openloop_memo.py``); in the sweep this skips about a third of the executions.
+
+FA-ProDMP reads the measured force, so its executions are always simulated.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+
+from poempel_sim.episode_types import SimulationDiverged
+
+from .methods import PlanPolicy
+
+
+def _base(fn):
+    while isinstance(fn, functools.partial):
+        fn = fn.func
+    return fn
+
+
+def _plan_key(config: str, policy, duration_s) -> tuple | None:
+    """What fixes an open-loop episode besides the seed (None: the policy is not open loop)."""
+    if type(policy) is not PlanPolicy:
+        return None
+    h = hashlib.sha256(policy.plan_pos_m.tobytes())
+    h.update(policy.quat.tobytes())
+    return (str(config), duration_s, policy.n_end, policy.plan_pos_m.shape, h.hexdigest())
+
+
+class OpenLoopMemo:
+    """``run_fn`` wrapper that simulates each open-loop plan once per setup (see the module doc).
+
+    Parameters
+    ----------
+    run_fn : callable
+        ``run_fn(config, policy, seed, duration_s=...) -> EpisodeResult``. The memo is used only
+        when the episode function (under any ``functools.partial``) has a ``resense(result,
+        seed)`` attribute and accepts ``keep_true_wrench=True``; otherwise every call is passed on.
+
+    Attributes
+    ----------
+    simulated, reused : int
+        Open-loop episodes simulated and episodes given from the memo.
+    """
+
+    def __init__(self, run_fn):
+        self.run_fn = run_fn
+        self._resense = getattr(_base(run_fn), "resense", None)
+        self._episodes: dict = {}
+        self.simulated = 0
+        self.reused = 0
+
+    def __call__(self, config, policy, seed, *, duration_s=None):
+        key = _plan_key(config, policy, duration_s) if self._resense is not None else None
+        if key is None:
+            return self.run_fn(config, policy, seed, duration_s=duration_s)
+        hit = self._episodes.get(key)
+        if hit is None:
+            self.simulated += 1
+            try:
+                ep = self.run_fn(config, policy, seed, duration_s=duration_s, keep_true_wrench=True)
+            except SimulationDiverged as e:
+                self._episodes[key] = (int(seed), str(e))
+                raise
+            self._episodes[key] = ep
+            return ep
+        self.reused += 1
+        if isinstance(hit, tuple):  # the plan diverges whatever the seed; say so with this seed
+            first_seed, msg = hit
+            raise SimulationDiverged(msg.replace(f" seed {first_seed} ", f" seed {int(seed)} ", 1))
+        return self._resense(hit, int(seed))

@@ -1,0 +1,89 @@
+"""Open-loop executions simulated once: the memo's episodes equal fresh simulations bit for bit."""
+import numpy as np
+import pytest
+
+from poempel_sim.episode_types import SimulationDiverged
+from poempel_sim.experiments.backends import resolve
+from poempel_sim.experiments.methods import PlanPolicy, ReplanPolicy
+from poempel_sim.experiments.openloop import OpenLoopMemo
+
+CONFIG = "3A0077"
+
+
+@pytest.fixture(scope="module")
+def pushing_plan():
+    """1.2 s: from the pre-insertion pose down through the socket entry until the plug presses on
+    the first detent, so the measured force has contact in it."""
+    target = resolve("mujoco").target_fn(CONFIG)
+    depth = np.concatenate([np.linspace(-0.002, 0.004, 800), np.full(200, 0.004)])
+    plan = np.array([target.point_at_depth(d) for d in depth])
+    from poempel_sim.scene import scene_info
+    return PlanPolicy(plan, scene_info(CONFIG).tcp_quat, settle_s=0.2)
+
+
+def _same(a, b):
+    np.testing.assert_array_equal(a.wrench_n, b.wrench_n)
+    np.testing.assert_array_equal(a.actual_pos_m, b.actual_pos_m)
+    assert a.peak_force_n == b.peak_force_n
+    assert a.seed == b.seed and a.seated_groove == b.seated_groove
+    assert a.position_error_m == b.position_error_m
+    assert [(c.time_s, c.groove) for c in a.clicks] == [(c.time_s, c.groove) for c in b.clicks]
+
+
+def test_reused_episode_equals_a_fresh_simulation_with_that_seed(pushing_plan):
+    run = resolve("mujoco").run_fn
+    memo = OpenLoopMemo(run)
+    first = memo(CONFIG, pushing_plan, 11, duration_s=1.5)
+    again = memo(CONFIG, pushing_plan, 12, duration_s=1.5)
+    assert (memo.simulated, memo.reused) == (1, 1)
+    fresh = run(CONFIG, pushing_plan, 12, duration_s=1.5)
+    _same(again, fresh)
+    assert first.peak_force_n > 2.0  # the plan does touch the socket
+    # another seed's noise: the measurements differ, the motion does not
+    assert not np.array_equal(first.wrench_n, again.wrench_n)
+    np.testing.assert_array_equal(first.actual_pos_m, again.actual_pos_m)
+
+
+def test_other_setups_durations_and_closed_loop_policies_are_simulated(pushing_plan):
+    calls = []
+
+    def run_fn(config, policy, seed, *, duration_s=None, keep_true_wrench=False):
+        calls.append((config, seed, duration_s, keep_true_wrench))
+        return seed
+
+    run_fn.resense = lambda result, seed: ("resensed", seed)
+    memo = OpenLoopMemo(run_fn)
+    memo("A", pushing_plan, 1, duration_s=2.0)
+    memo("B", pushing_plan, 2, duration_s=2.0)
+    memo("A", pushing_plan, 3, duration_s=3.0)
+    assert memo("A", pushing_plan, 4, duration_s=2.0) == ("resensed", 4)
+    closed = ReplanPolicy.__new__(ReplanPolicy)
+    memo("A", closed, 5, duration_s=2.0)
+    memo("A", closed, 6, duration_s=2.0)
+    assert [c[1] for c in calls] == [1, 2, 3, 5, 6]
+    assert [c[3] for c in calls] == [True, True, True, False, False]
+
+
+def test_a_diverging_plan_diverges_for_every_seed_with_its_seed_in_the_message(pushing_plan):
+    def run_fn(config, policy, seed, *, duration_s=None, keep_true_wrench=False):
+        raise SimulationDiverged(f"episode {config} seed {seed} (cartesian) diverged at t = 0.5 s: NaN")
+
+    run_fn.resense = lambda result, seed: result
+    memo = OpenLoopMemo(run_fn)
+    with pytest.raises(SimulationDiverged, match="seed 7 "):
+        memo(CONFIG, pushing_plan, 7, duration_s=1.0)
+    with pytest.raises(SimulationDiverged, match="seed 8 "):
+        memo(CONFIG, pushing_plan, 8, duration_s=1.0)
+    assert (memo.simulated, memo.reused) == (1, 1)
+
+
+def test_episode_functions_without_resense_are_passed_through(pushing_plan):
+    seeds = []
+
+    def run_fn(config, policy, seed, *, duration_s=None):
+        seeds.append(seed)
+        return seed
+
+    memo = OpenLoopMemo(run_fn)
+    assert [memo(CONFIG, pushing_plan, s, duration_s=1.0) for s in (1, 2)] == [1, 2]
+    assert memo.reused == 0
