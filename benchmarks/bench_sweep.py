@@ -67,15 +67,18 @@ def main() -> None:
     res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=a.workers)
     wall = time.perf_counter() - t0
     n_exec = sum(len(rows) for per in res.rows.values() for rows in per.values())
-    n_demo = 0
-    for f in Path(out, "cache", res.digest).rglob("FA-ProDMP.json"):
+    n_demo = n_reused = 0
+    for f in Path(out, "cache", res.digest).rglob("*.json"):
         d = json.loads(f.read_text())
-        n_demo += len(d["demo_success"]) + int(d.get("demos_discarded", 0))
-    n_ep = n_exec + n_demo
+        n_reused += int(d.get("executions_reused", 0))
+        if f.name == "FA-ProDMP.json":
+            n_demo += len(d["demo_success"]) + int(d.get("demos_discarded", 0))
+    n_ep = n_exec - n_reused + n_demo  # episodes simulated
     total_min = wall / len(variants) * len(S.all_variants()) / 60.0
     print(f"controller {a.controller}, {a.workers} workers, variants {', '.join(variants)}")
-    print(f"subset: {wall:.0f} s wall for {n_ep} episodes ({n_demo} demonstrations incl. discarded, "
-          f"{n_exec} executions): {wall / n_ep * a.workers:.2f} s per episode per worker, "
+    print(f"subset: {wall:.0f} s wall for {n_ep} simulated episodes ({n_demo} demonstrations incl. "
+          f"discarded, {n_exec - n_reused} executions; {n_reused} more executions measured from the "
+          f"open-loop memo): {wall / n_ep * a.workers:.2f} s per simulated episode per worker, "
           f"{wall / len(variants):.0f} s per variant")
     print(f"estimate for --variants all ({len(S.all_variants())} variants): {total_min:.0f} min "
           f"on {a.workers} workers (target {TARGET_MIN:.0f} min: "

@@ -87,3 +87,25 @@ def test_episode_functions_without_resense_are_passed_through(pushing_plan):
     memo = OpenLoopMemo(run_fn)
     assert [memo(CONFIG, pushing_plan, s, duration_s=1.0) for s in (1, 2)] == [1, 2]
     assert memo.reused == 0
+
+
+def test_protocol_simulates_each_mean_plan_once_per_test_setup():
+    """ProMP and ProDMP execute their mean: of 3 executions per test setup, 2 come from the memo;
+    FA-ProDMP reads the force and is simulated every time."""
+    from poempel_sim.experiments import protocol, toy1d
+    from poempel_sim.experiments.geometry import toy_socket_target
+    simulated = []
+
+    def run(config, policy, seed, *, duration_s=None, keep_true_wrench=False):
+        if type(policy) is not PlanPolicy or keep_true_wrench:
+            simulated.append(type(policy).__name__)
+        return toy1d.run_episode(config, policy, seed, duration_s=duration_s)
+
+    run.resense = lambda result, seed: result
+    out = protocol.run_experiment("force", "D60077", 0, run, toy_socket_target,
+                                  methods=("ProMP", "FA-ProDMP"), n_demos=2, n_exec=3)
+    assert out.extras["executions_reused"] == {"ProMP": 2, "FA-ProDMP": 0}
+    assert simulated.count("PlanPolicy") == 1 and simulated.count("ReplanPolicy") == 3
+    plain = protocol.run_experiment("force", "D60077", 0, run, toy_socket_target, methods=("ProMP",),
+                                    n_demos=2, n_exec=3, reuse_open_loop=False)
+    assert plain.extras["executions_reused"] == {"ProMP": 0}

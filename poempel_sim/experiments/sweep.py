@@ -182,7 +182,8 @@ def run_task(task: dict) -> dict:
                 "error": str(e).splitlines()[0]}
     return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
             "rows": run.rows, "demo_success": run.extras["demo_success"],
-            "demos_discarded": run.extras.get("demos_discarded", 0)}
+            "demos_discarded": run.extras.get("demos_discarded", 0),
+            "executions_reused": run.extras.get("executions_reused", {})}
 
 
 @dataclass
@@ -215,7 +216,8 @@ def _store(out_dir, digest, res: dict) -> int:
     for m, rows in res["rows"].items():
         atomic_write_json(cache_path(out_dir, digest, t["variant"], t["experiment"], t["seed"], m),
                           {"task": t, "method": m, "rows": rows, "demo_success": res["demo_success"],
-                           "demos_discarded": res.get("demos_discarded", 0), "error": res.get("error")})
+                           "demos_discarded": res.get("demos_discarded", 0), "error": res.get("error"),
+                           "executions_reused": res.get("executions_reused", {}).get(m, 0)})
     return len(res["rows"])
 
 
