@@ -51,7 +51,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -368,7 +368,6 @@ def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResu
     ValueError
         When ``result`` was run without ``keep_true_wrench``.
     """
-    import dataclasses
     from .sensing import SensorModel, SensorModelConfig
 
     true_w = result.info.get("true_wrench_n")
@@ -386,9 +385,8 @@ def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResu
         f = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
         if f > peak_force:
             peak_force = f
-    return dataclasses.replace(result, seed=seed, wrench_n=measured[::every].copy(),
-                               peak_force_n=float(peak_force), clicks=list(result.clicks),
-                               info=dict(result.info))
+    return replace(result, seed=seed, wrench_n=measured[::every].copy(),
+                   peak_force_n=float(peak_force), clicks=list(result.clicks), info=dict(result.info))
 
 
 def _depth(pos, s_pos, s_mat) -> float:
