@@ -23,6 +23,10 @@ def test_all_is_deterministic_and_covers_the_factors():
     assert all(int(c[2], 16) & 3 == int(c[3], 16) & 3 for c in v)
     # the second-to-last groove is the target (the first of layout 0's two)
     assert all((int(c[1], 16) & 3) == max(0, (2, 3, 4, 4)[int(c[1], 16) >> 2] - 2) for c in v)
+    # every variant of "all" is in one of the four named families, 16 each
+    fams = [S.family_of(c) for c in v]
+    assert {f: fams.count(f) for f in fams} == {f: 16 for f in S.FAMILY_NAMES}
+    assert S.family_of("3A0477") == "H0 O4"
 
 
 def test_patterns_files_and_regex(tmp_path):
@@ -64,6 +68,9 @@ def test_resume_partly_cached_sweep(tmp_path):
     for k in ("success_md", "success_csv", "json", "heatmap"):
         assert third.paths[k].exists()
     assert (tmp_path / "variants" / "360077.md").exists()
+    md = third.paths["success_md"].read_text()
+    cic = sum(r["success"] for r in third.rows[("360077", "force")]["CIC"])
+    assert f"| vertical | {cic}/{len(third.rows[('360077', 'force')]['CIC'])} |" in md
     # a different setting is a different cache key
     other = S.SweepSettings(n_demos=2, n_exec=2, duration_s=15.0)
     assert other.digest(toy1d.run_episode, toy_socket_target) != SMALL.digest(toy1d.run_episode, toy_socket_target)

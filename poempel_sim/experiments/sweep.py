@@ -68,6 +68,13 @@ diverged demonstration is a discarded attempt, so tasks that used to end on one 
 controller's null-space projector (damping 1e-3)."""
 
 
+def family_of(variant: str) -> str:
+    """The orientation family of a variant (its H and O digits): a name of :data:`FAMILY_NAMES`,
+    or ``"H<h> O<o>"`` for a combination outside :data:`FAMILIES`."""
+    h, o = int(variant[2], 16), int(variant[3], 16)
+    return FAMILY_NAMES[FAMILIES.index((h, o))] if (h, o) in FAMILIES else f"H{h:X} O{o:X}"
+
+
 def all_variants() -> list[str]:
     """The documented deterministic list of 64 variants (see the module docstring)."""
     out = []
@@ -318,6 +325,18 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         o = overall[m]
         lines.append(f"| {m} | {o['n_success']}/{o['n']} ({100 * o['success_rate']:.0f} %) | " + " | ".join(
             f"{o['per_experiment'][e]['n_success']}/{o['per_experiment'][e]['n']}" for e in experiments) + " |")
+    families = list(dict.fromkeys(family_of(v) for v in res.variants))
+    for e in experiments:
+        if e == "position":  # it replaces the variant's holders by its own horizontal ones
+            continue
+        lines += ["", f"{EXPERIMENT_TITLES.get(e, e)}, successes by orientation family:", "",
+                  "| Family | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+        for fam in families:
+            cells = []
+            for m in methods:
+                rr = [r for v in res.variants if family_of(v) == fam for r in res.rows[(v, e)][m]]
+                cells.append(f"{sum(bool(r['success']) for r in rr)}/{len(rr)}")
+            lines.append(f"| {fam} | " + " | ".join(cells) + " |")
     diverged = {m: overall[m].get("n_diverged", 0) for m in methods}
     if any(diverged.values()):
         lines += ["", "Executions whose simulation diverged (counted as failures): "
