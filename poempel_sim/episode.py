@@ -318,7 +318,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         if true_log is not None:
             true_log[k] = true_w
         wrench = smodel.step(true_w)
-        f = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+        f = _force_norm(wrench)
         if f > peak_force:
             peak_force = f
         depth = _depth(x_pos, s_pos, s_mat)
@@ -352,6 +352,11 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
                  if true_log is not None else {})})
 
 
+def _force_norm(w) -> float:
+    """|F| of a wrench (its first three components), N; the peak force of an episode."""
+    return math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+
+
 def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResult:
     """The episode ``result`` measured by a sensor seeded with ``seed`` instead of its own.
 
@@ -381,8 +386,7 @@ def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResu
     for k in range(len(true_w)):
         w = smodel.step(true_w[k])
         measured[k] = w
-        # the episode loop's scalar expression: a vectorised norm can differ in the last bit
-        f = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        f = _force_norm(w)  # the episode loop's own norm: a vectorised one can differ in the last bit
         if f > peak_force:
             peak_force = f
     return replace(result, seed=seed, wrench_n=measured[::every].copy(),

@@ -284,7 +284,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             if progress:
                 progress(f"{m} {len(rows)}/{n_exec}")
         run.rows[m] = rows
-        run.extras.setdefault("executions_reused", {})[m] = getattr(run_open, "reused", 0)
+        run.extras.setdefault("executions_reused", {})[m] = run_open.reused if reuse_open_loop else 0
         if keep_traces:
             run.traces[m] = traces
         timing[m] = time.perf_counter() - tm

@@ -191,7 +191,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                         run.extras["conditioned"] = _distributions(policy, data)
         run.rows[m] = rows
-        run.extras.setdefault("executions_reused", {})[m] = getattr(run_open, "reused", 0)
+        run.extras.setdefault("executions_reused", {})[m] = run_open.reused if reuse_open_loop else 0
         if keep_traces:
             run.traces[m] = traces
     return run
