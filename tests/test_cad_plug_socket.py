@@ -111,7 +111,13 @@ def test_profiles_describe_the_meshes():
 def test_groove_land_gives_a_symmetric_free_interval():
     a, b = socket_mod.groove_land_mm(S, P)
     assert a + b == pytest.approx(S.groove_land_mm)
-    assert socket_mod.free_play_mm(S, P) == pytest.approx(0.295096, abs=1e-6)
+    # closed form for 45° groove flanks: play = (land - ridge land + shallow + deep) / 2, where the
+    # crest corner limits the shallow side (clear = (D_g - D_r)/2) and the 30° lead flank the deep one
+    clear, squeeze = 0.5 * (S.groove_d_mm - P.ridge_d_mm), 0.5 * (P.ridge_d_mm - S.bore_d_mm)
+    deep = 0.5 * (S.groove_d_mm - S.bore_d_mm) - squeeze / math.tan(math.radians(P.lead_angle_deg))
+    assert S.groove_flank_angle_deg == 45.0 and P.return_angle_deg == 45.0 and deep < clear
+    expected = 0.5 * (S.groove_land_mm - P.ridge_land_mm + clear + deep)   # 0.425 - 0.075·√3 mm
+    assert socket_mod.free_play_mm(S, P) == pytest.approx(expected, abs=1e-12)
 
 
 @pytest.mark.parametrize("layout", range(4))

@@ -24,7 +24,10 @@ def test_method_runs_end_to_end(method, demos):
     # (tests/test_exp_scene.py)
     assert ep.position_error_m < 3e-3, (method, ep.seated_groove, ep.position_error_m)
     assert ep.t_s[-1] < 19.0  # the policy ended the episode itself
-    assert pol.n_replans >= 0
+    if method == "CIC":  # its own demonstration's command on its own setup seats the plug again
+        assert ep.success, (ep.seated_groove, ep.position_error_m)
+    if method != "FA-ProDMP":  # only FA-ProDMP replans
+        assert pol.n_replans == 0
 
 
 def test_unknown_method_is_one_line_error(demos):

@@ -30,7 +30,11 @@ def test_operator_seats_low_resistance_plug_from_its_own_perception():
     assert seated_t < d.felt_clicks_s[0] < seated_t + 0.3
     assert d.duration_s < d.felt_clicks_s[0] + 1.5        # and ended the demonstration itself
     assert ep.position_error_m < 0.5e-3
-    assert 8.0 < ep.peak_force_n < 25.0                   # ≈10 N plug-in force, no slamming
+    # up to the seated event the force is the contact springs' analytic plug-in force (rig: 0-9 %)
+    from poempel_cad import contact_spring as cs
+    w_seat = np.linalg.norm(ep.wrench_n[ep.t_s <= seated_t, :3], axis=1).max()
+    assert w_seat == pytest.approx(cs.insertion_force_n(0), rel=0.10), w_seat
+    assert ep.peak_force_n < 25.0                          # no slamming after it
 
 
 def test_row_end_to_end_tiny():

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from poempel_cad.config import decode
 from poempel_sim.experiments import methods as M
 from poempel_sim.experiments.backends import resolve
 from poempel_sim.experiments.operator import collect_demonstrations
@@ -55,5 +56,6 @@ def test_method_runs_end_to_end_on_the_scene(scene, demos, method):
     assert ep.t_s[-1] < 14.0  # the policy ended the episode itself
     if method == "CIC":  # replaying a demonstration's command on its own setup seats the plug again
         assert ep.success, (ep.seated_groove, ep.position_error_m)
-    else:
-        assert ep.position_error_m < 3e-3, (method, ep.seated_groove, ep.position_error_m)
+    else:  # nearer the target than half the groove pitch (2.5 mm): 3 mm would pass the wrong groove
+        half_pitch_m = 0.5e-3 * min(np.diff(decode(CONFIG).groove_depths_mm))
+        assert ep.position_error_m < half_pitch_m, (method, ep.seated_groove, ep.position_error_m)

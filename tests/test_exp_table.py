@@ -37,8 +37,17 @@ def test_toy_force_drops_at_click():
 
     ep = toy1d.run_episode("360077", push, 0, duration_s=3.0, home_m=start)
     f = np.abs(ep.wrench_n[:, :3] @ tg.axis)
+    t = ep.t_s
     assert [c.groove for c in ep.clicks] == [0, 1, 2]
-    assert 5.0 < f.max() < 25.0
+    # ramps up to the analytic mating force (toy1d sets k_r from it) within 5 sensor-noise std ...
+    from poempel_cad.stiffness import insertion_force_n
+    peak = f[t <= ep.clicks[0].time_s].max()
+    assert abs(peak - insertion_force_n(3)) < 5 * toy1d.ToyParams().sensor_noise_n, peak
+    # ... and drops by more than 40 % at each click (REFERENCE §5)
+    for c in ep.clicks:
+        before = f[(t > c.time_s - 0.05) & (t <= c.time_s)].max()
+        after = f[(t > c.time_s) & (t < c.time_s + 0.02)].min()
+        assert after < 0.6 * before, (c.groove, before, after)
 
 
 def test_a_diverged_execution_is_a_recorded_failure():

@@ -132,12 +132,12 @@ def test_force_lowpass_is_the_first_order_step_response(model):
     step = np.array([4.0, -2.0, 1.0])
     for k in range(k0 + 1, k0 + 301):
         rp.step(rp.T[k], rp.forces[k0] + step)
-    n = np.arange(1, 301)
-    expected = 1.0 - np.exp(-2.0 * np.pi * f_hz * rp.dt) ** n  # exact for the discretised filter
-    got = (rp._f - rp.forces[k0]) / step
-    np.testing.assert_allclose(got, expected[-1], rtol=1e-9)
-    # the continuous-time response at t = 300 ms agrees within the discretisation
-    assert abs(expected[-1] - (1.0 - np.exp(-2.0 * np.pi * f_hz * 0.3))) < 1e-12
+    # every sample of the filtered force against the continuous step response at t = n dt
+    t = rp.dt * np.arange(1, 301)
+    got = (np.array([m for _, _, m in rp.history[1:]]) - rp.forces[k0]) / step
+    assert got.shape == (300, 3)
+    np.testing.assert_allclose(got, np.repeat((1.0 - np.exp(-2.0 * np.pi * f_hz * t))[:, None], 3, axis=1),
+                               rtol=1e-9)
 
 
 def test_force_lowpass_delays_events_on_a_spike(model):

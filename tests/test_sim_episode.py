@@ -38,9 +38,10 @@ def test_hold_at_pre_insertion_pose(controller):
 
 def test_straight_insertion_clicks_and_seats(insertion):
     r = insertion["cartesian"]
-    assert len(r.clicks) >= 1
+    # commanded 1 mm past the target groove (the third click of 3A0077): clicks 1, 2, 3 and seated there
+    assert [c.groove for c in r.clicks][:3] == [0, 1, 2]
     assert [c.groove for c in r.clicks] == sorted(c.groove for c in r.clicks)
-    assert r.seated_groove is not None
+    assert r.seated_groove == r.target_groove == 2 and r.success
     assert r.peak_force_n > 2.0
     assert r.info["max_penetration_m"] < E.MAX_PENETRATION_M
     # the measured force along the insertion axis pushes into the socket (Franka sign: what the

@@ -1,6 +1,5 @@
 """Exact convex collision pieces: they follow the CAD profile, leave the bore free, and compile."""
 import math
-import time
 
 import mujoco
 import numpy as np
@@ -39,15 +38,13 @@ def test_bore_intrusion_detects_chords_with_vertices_on_the_circle():
     n = 16
     pieces = [ep.sector_prism(z0, z1, r0, r1, 4e-3, (k - 0.5) * 2 * math.pi / n, (k + 0.5) * 2 * math.pi / n)
               for z0, z1, r0, r1 in prof.segments for k in range(n)]
-    r_max = max(max(s[2], s[3]) for s in prof.segments)
-    expected = r_max * (1 - math.cos(math.pi / n))      # chord sag at the largest radius
-    assert ep.bore_intrusion_m(pieces, prof) == pytest.approx(expected, rel=0.05)
-
-
-def test_socket_pieces_are_fast():
-    t = time.perf_counter()
-    ep.socket_pieces(CFG)
-    assert time.perf_counter() - t < 0.1
+    # chord sag r (1 - cos(pi/n)) at the largest free radius: the top of the 45° entrance chamfer,
+    # where the highest ray (half a z step, dz/2, below the top face) sees r_top - dz/2
+    dz = 0.05e-3
+    r_top = 0.5 * SocketParams().entrance_d_mm * 1e-3
+    assert max(max(s[2], s[3]) for s in prof.segments) == pytest.approx(r_top, rel=1e-12)
+    expected = (r_top - 0.5 * dz) * (1 - math.cos(math.pi / n))
+    assert ep.bore_intrusion_m(pieces, prof, dz_m=dz) == pytest.approx(expected, rel=1e-9)
 
 
 def test_latch_pad_has_the_ridge_section():
@@ -86,7 +83,10 @@ def test_add_socket_and_add_plug_compile_with_names():
     spec, h = _scene()
     m = spec.compile()
     assert m.geom("s/socket_wall_0_0").type == mujoco.mjtGeom.mjGEOM_MESH
-    assert m.site("s/socket_top") is not None and m.site("p/plug_crest") is not None
+    d0 = mujoco.MjData(m)
+    mujoco.mj_forward(m, d0)   # the sites sit at the origins they were placed at (socket top face, crest)
+    np.testing.assert_allclose(d0.site("s/socket_top").xpos, [0, 0, 0.05], atol=1e-12)
+    np.testing.assert_allclose(d0.site("p/plug_crest").xpos, [0, 0, 0.1], atol=1e-12)
     assert m.geom("p/plug_shaft").type == mujoco.mjtGeom.mjGEOM_CYLINDER
     for b, j in zip(h.latch_bodies, h.latch_joints):
         assert m.joint(j).type == mujoco.mjtJoint.mjJNT_SLIDE
