@@ -14,6 +14,24 @@ import numpy as np
 from .io import FORCE_COLUMNS, POSITION_COLUMNS, load_demos, load_model, save_model
 
 
+class _Positive(click.ParamType):
+    """A finite float > 0 (click's FloatRange lets nan and inf through)."""
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        import math
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not (math.isfinite(v) and v > 0):
+            self.fail(f"{value!r} must be a finite number > 0", param, ctx)
+        return v
+
+
+POSITIVE = _Positive()
+
+
 def _user_errors(fn):
     """Turn library ValueErrors into one-line ClickExceptions."""
     import functools
@@ -83,13 +101,13 @@ def mp() -> None:
 @click.option("--n-basis", default=20, show_default=True, type=click.IntRange(2, 500))
 @click.option("--n-points", default=1000, show_default=True, type=click.IntRange(3, 10**6),
               help="Resample every demo to this many points.")
-@click.option("--tau", default=1.0, show_default=True, type=click.FloatRange(min=0, min_open=True),
+@click.option("--tau", default=1.0, show_default=True, type=POSITIVE,
               help="Duration, s.")
-@click.option("--dt", default=1e-3, show_default=True, type=click.FloatRange(min=0, min_open=True),
+@click.option("--dt", default=1e-3, show_default=True, type=POSITIVE,
               help="Basis grid step, s.")
-@click.option("--alpha", default=25.0, show_default=True, type=float)
-@click.option("--alpha-phase", default=2.0, show_default=True, type=float)
-@click.option("--bandwidth", default=2.0, show_default=True, type=float)
+@click.option("--alpha", default=25.0, show_default=True, type=POSITIVE)
+@click.option("--alpha-phase", default=2.0, show_default=True, type=POSITIVE)
+@click.option("--bandwidth", default=2.0, show_default=True, type=POSITIVE)
 @click.option("--position-columns", default=",".join(POSITION_COLUMNS), show_default=True)
 @click.option("--force-columns", default=",".join(FORCE_COLUMNS), show_default=True)
 @click.option("--position-floor", default=1e-8, show_default=True, type=click.FloatRange(min=0),
@@ -163,7 +181,8 @@ def condition_cmd(model_path, t, forces, positions, force_noise, position_noise,
             doc = {"t": t, "times": times.tolist(), "names": cond.names,
                    "mean": cond.mean(times).tolist(), "std": cond.std(times).tolist(),
                    "prior_mean": model.mean(times).tolist(), "prior_std": model.std(times).tolist()}
-            out.write_text(json.dumps(doc, indent=1))
+            from .io import write_text_atomic
+            write_text_atomic(out, json.dumps(doc, indent=1))
         else:
             save_model(cond, out)
         click.echo(f"-> {out}")

@@ -173,11 +173,30 @@ def _write_atomic(path: Path, write) -> None:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_text_atomic(path, text: str) -> Path:
+    """UTF-8 text, written to a temporary file in the same directory and moved into place."""
+    path = Path(path)
+    _write_atomic(path, lambda fh: fh.write(text.encode("utf-8")))
+    return path
+
+
+def savefig_atomic(fig, path, **kwargs) -> Path:
+    """``fig.savefig`` to a temporary file, then ``os.replace``; the format is the suffix's (PNG if none),
+    so the file written is exactly ``path``."""
+    path = Path(path)
+    fmt = path.suffix[1:].lower() or "png"
+    _write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, **kwargs))
+    return path
 
 
 def save_model(model, path) -> Path:
@@ -216,7 +235,7 @@ def load_model(path):
             arrays = {k: z[k] for k in z.files if k != "meta_json"}
     except FileNotFoundError:
         raise ValueError(f"{path}: no such model file") from None
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, EOFError) as exc:  # EOFError: an empty file
         raise ValueError(f"{path}: not a faprodmp model file ({exc.__class__.__name__})") from None
     if meta.get("format") != "faprodmp-model":
         raise ValueError(f"{path}: not a faprodmp model file")

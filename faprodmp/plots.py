@@ -1,8 +1,6 @@
 """Figures (matplotlib, Agg backend, PNG): the paper's Figure 3 and a replanning trace."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 
@@ -71,8 +69,8 @@ def plot_conditioning(model, conditioned, t_cond, T=None, demos=None, out=None, 
         fig.suptitle(title)
     fig.tight_layout()
     if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=110)
+        from .io import savefig_atomic
+        savefig_atomic(fig, out, dpi=110)
     return fig
 
 
@@ -116,6 +114,6 @@ def plot_replanning_trace(T, expected, measured, events=(), names=None, position
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
     if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=110)
+        from .io import savefig_atomic
+        savefig_atomic(fig, out, dpi=110)
     return fig

@@ -92,7 +92,7 @@ def _index(option: str, value: str, n: int, step_deg: float | None = None, hex_o
             if v != int(v):
                 raise ValueError
             i = int(v)
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: 'inf'
         raise click.ClickException(f"{option} {value!r} is invalid; allowed {allowed}") from None
     if not 0 <= i < n:
         raise click.ClickException(f"{option} {value!r} is invalid; allowed {allowed}")

@@ -98,6 +98,15 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
     return path
 
 
+def savefig_atomic(fig, path: str | os.PathLike, **kwargs) -> Path:
+    """``fig.savefig`` into memory, then :func:`write_bytes_atomic` (format from the suffix, PNG if none)."""
+    import io
+    path = Path(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix[1:].lower() or "png", **kwargs)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
 def write_all_atomic(files: Mapping[str | os.PathLike, bytes]) -> list[Path]:
     """Write several files, each atomically, in a sorted (deterministic) order."""
     return [write_bytes_atomic(p, files[p]) for p in sorted(files, key=str)]

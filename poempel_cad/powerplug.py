@@ -448,7 +448,8 @@ def plot_insert_section(path, s: SocketInsertParams = SocketInsertParams()) -> N
         ax.set_ylabel("z (print frame), mm")
     fig.suptitle("Socket insert section with the seated Europlug pin (blue): leaf springs and bumps", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    from .export import savefig_atomic
+    savefig_atomic(fig, path)
     plt.close(fig)
 
 

@@ -30,8 +30,8 @@ def render_png(m, path: Path, title: str = "", elev_deg: float = 28.0, azim_deg:
            xlabel="x / mm", ylabel="y / mm", zlabel="z / mm", title=title)
     ax.view_init(elev_deg, azim_deg)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, bbox_inches="tight")
+    from .export import savefig_atomic
+    savefig_atomic(fig, path, bbox_inches="tight")
     plt.close(fig)
     return path
 

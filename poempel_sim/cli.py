@@ -25,7 +25,37 @@ from poempel_sim import cli_sim as sim_cli
 from poempel_sim.experiments import cli as exp_cli
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Root(click.Group):
+    """Root group: an OSError that escapes a command (an output path that cannot be created or
+    written) becomes one line, and usage errors print as one line too (no Usage: block)."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except OSError as e:
+            what = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else (str(e) or type(e).__name__)
+            raise click.ClickException(f"cannot write the output ({what}); give --out a directory that "
+                                       "can be created and written") from None
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            rv = super().main(*args, standalone_mode=False, **kwargs)
+        except click.UsageError as e:
+            cmd = e.ctx.command_path if e.ctx else "poempel"
+            click.echo(f"Error: {e.format_message()} (see '{cmd} --help')", err=True)
+            sys.exit(e.exit_code)
+        except click.ClickException as e:
+            e.show()
+            sys.exit(e.exit_code)
+        except click.exceptions.Abort:
+            click.echo("Aborted!", err=True)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+@click.group(cls=_Root, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="poempel")
 def main() -> None:
     """POEMPEL: printable force-aware insertion benchmark, its MuJoCo scenes and FA-ProDMP."""

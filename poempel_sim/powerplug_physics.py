@@ -575,7 +575,8 @@ def plot_force_depth(path, levels=(0, 7, 15)) -> None:
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path)
+    from poempel_cad.export import savefig_atomic
+    savefig_atomic(fig, path)
     plt.close(fig)
 
 

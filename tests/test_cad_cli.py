@@ -63,17 +63,42 @@ def test_cad_part_selection_and_lower_case(runner, tmp_path):
     (["encode", "--roll", "45"], "Error: --roll '45' is invalid; allowed 0–3 or degrees 0/90/180/270"),
     (["encode", "--socket-tilt", "x"], "Error: --socket-tilt 'x' is invalid; allowed 0–3 or degrees 0/30/60/90"),
     (["encode", "--x", "-1"], "Error: --x '-1' is invalid; allowed 0–15 or a hex digit 0–F"),
+    (["encode", "--roll", "inf"], "Error: --roll 'inf' is invalid; allowed 0–3 or degrees 0/90/180/270"),
+    (["evaluate", "--seeds", ","], "Error: --seeds ',' is invalid; give comma-separated non-negative integers"),
+    (["evaluate", "--variants", "missing.txt"], "Error: --variants missing.txt: no such file"),
 ])
 def test_bad_input_is_one_line_without_traceback_or_files(runner, args, message, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    fs = tmp_path
-    if True:
-        res = runner.invoke(main, args)
-        assert res.exit_code == 1
-        assert res.output.startswith(message), res.output
-        assert res.output.count("\n") == 1 and "Traceback" not in res.output
-        assert isinstance(res.exception, SystemExit)
-        assert list(fs.iterdir()) == []
+    res = runner.invoke(main, args)
+    assert res.exit_code == 1
+    assert res.output.startswith(message), res.output
+    assert res.output.count("\n") == 1 and "Traceback" not in res.output
+    assert isinstance(res.exception, SystemExit)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args, message", [
+    (["cad", "--bogus"], "Error: No such option '--bogus'"),
+    (["experiments", "--seed", "-1"], "Error: Invalid value for '--seed'"),
+    (["mp", "fit", "--alpha", "0", "demo.csv"], "Error: Invalid value for '--alpha': '0' must be a finite number > 0"),
+    (["mp", "fit", "--tau", "inf", "demo.csv"], "Error: Invalid value for '--tau': 'inf' must be a finite number > 0"),
+])
+def test_usage_errors_are_one_line_with_a_pointer_to_help(runner, args, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(main, args)
+    assert res.exit_code == 2
+    assert res.output.startswith(message) and "--help')" in res.output, res.output
+    assert res.output.count("\n") == 1 and "Usage:" not in res.output
+
+
+def test_an_output_that_cannot_be_written_is_one_line(runner, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    res = runner.invoke(main, ["cad", "3A0077", "--part", "plug", "--out", str(blocker / "sub")])
+    assert res.exit_code == 1
+    assert res.output.startswith("Error: cannot write the output (") and "give --out a directory" in res.output
+    assert res.output.count("\n") == 1 and "Traceback" not in res.output
+    assert blocker.read_text() == "not a directory"
 
 
 def test_encode_builds_the_string(runner):

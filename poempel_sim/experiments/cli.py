@@ -102,7 +102,7 @@ def write_details(summaries: dict, runs: dict, path) -> Path:
 @click.option("--out", default="results_out/experiments", show_default=True, type=click.Path(file_okay=False))
 @click.option("--model", type=click.Choice(["auto", "mujoco", "toy1d"]), default="auto", show_default=True,
               help="Episode model: the MuJoCo scene, the quick 1-D model, or the scene when available.")
-@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(0))
 @click.option("--executions", "n_exec", default=7, show_default=True, type=click.IntRange(1))
 @click.option("--demos", "n_demos", default=7, show_default=True, type=click.IntRange(2))
 @click.option("--quiet", is_flag=True, help="No progress output.")
@@ -121,6 +121,13 @@ def experiments_cmd(config, out, model, seed, n_exec, n_demos, quiet):
     for k, p in paths.items():
         if p is not None:
             click.echo(f"wrote {p}")
+
+
+def _parse_seeds(text: str) -> list[int]:
+    parts = [s.strip() for s in text.split(",") if s.strip()]
+    if not parts or not all(s.isdigit() for s in parts):
+        raise ValueError(f"--seeds {text!r} is invalid; give comma-separated non-negative integers, e.g. 0,1,2")
+    return [int(s) for s in parts]
 
 
 @click.command("evaluate")
@@ -144,7 +151,7 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     from .sweep import SweepSettings, run_sweep, select_variants
     try:
         variants = select_variants(spec)
-        seed_list = [int(s) for s in seeds.split(",") if s.strip()]
+        seed_list = _parse_seeds(seeds)
         be = resolve(model, controller=controller)
     except ValueError as e:
         raise click.ClickException(str(e)) from None

@@ -20,13 +20,11 @@ import numpy as np  # noqa: E402
 
 
 def _save(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    from poempel_cad.export import savefig_atomic
+    try:
+        return savefig_atomic(fig, path, dpi=120, bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
 def conditioned_distributions(extras: dict, axis: np.ndarray, path, entry=None) -> Path | None:

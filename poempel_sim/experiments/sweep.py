@@ -119,9 +119,17 @@ def select_variants(spec: str) -> list[str]:
         raise ValueError("empty variant selection; give 'all', a file of configurations or a pattern like 3A00??")
     if spec.lower() == "all":
         out = all_variants()
+    elif os.path.isdir(spec):
+        raise ValueError(f"--variants {spec}: is a directory; give a text file with one configuration per line")
     elif os.path.isfile(spec):
         out = []
-        for i, line in enumerate(Path(spec).read_text().splitlines(), 1):
+        try:
+            text = Path(spec).read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"--variants {spec}: not a UTF-8 text file; give one configuration per line") from None
+        if not any(ln.split("#", 1)[0].strip() for ln in text.splitlines()):
+            raise ValueError(f"--variants {spec}: the file lists no configuration; put one per line, e.g. 3A0077")
+        for i, line in enumerate(text.splitlines(), 1):
             s = line.split("#", 1)[0].strip()
             if s:
                 try:
@@ -130,6 +138,8 @@ def select_variants(spec: str) -> list[str]:
                     raise ValueError(f"{spec} line {i}: {e}") from None
     elif re.fullmatch(r"[0-9A-Fa-f?]{6}", spec):
         out = _expand_wildcards(spec)
+    elif os.sep in spec or spec.lower().endswith((".txt", ".lst", ".list")):
+        raise ValueError(f"--variants {spec}: no such file")
     else:
         try:
             rx = re.compile(spec, re.IGNORECASE)
@@ -279,7 +289,13 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
                 from dask.distributed import Client, as_completed
             except ImportError:
                 raise ValueError("--scheduler needs dask.distributed: pip install 'poempel[dask]'") from None
-            with Client(scheduler) as client:
+            try:
+                client = Client(scheduler)
+            except Exception as e:  # refused, timed out, not a Dask scheduler
+                msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r} ({msg[:200]}); start it "
+                                 "with `dask scheduler`, or drop --scheduler to run locally") from None
+            with client:
                 futures = client.map(run_task, tasks, pure=False)
                 for fut in as_completed(futures):
                     _finish(fut.result())
