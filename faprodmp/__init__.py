@@ -7,8 +7,8 @@ from .faprodmp import DEFAULT_FORCE_NOISE_N2, DEFAULT_POSITION_NOISE_M2, FAProDM
 from .io import load_demo_csv, load_demos, load_model, resample, save_model
 from .prodmp import ProDMP
 from .promp import ProMP
-from .replan import ForceEventReplanner, ReplanEvent, basis_bandwidth_hz
+from .replan import ForceEventReplanner, ReplanEvent, basis_bandwidth_hz, phase_stop_rate
 
 __all__ = ["DMP", "ProMP", "ProDMP", "FAProDMP", "ForceEventReplanner", "ReplanEvent", "basis_bandwidth_hz",
-           "load_demos", "load_demo_csv", "resample", "save_model", "load_model",
+           "phase_stop_rate", "load_demos", "load_demo_csv", "resample", "save_model", "load_model",
            "DEFAULT_FORCE_NOISE_N2", "DEFAULT_POSITION_NOISE_M2"]

@@ -136,6 +136,8 @@ class ForceEventReplanner:
         Current plan, m and m/s (updated in place by events).
     forces : ndarray, shape (n_steps, n_force)
         Expected forces of the current plan, N.
+    force_seen : ndarray, shape (n_force,), N, or None
+        The measured force the last :meth:`step` compared with the plan (after the low-pass).
     """
 
     def __init__(self, model: FAProDMP, T=None, delta_n: float = 5.0, coverage: float = 0.5,
@@ -218,6 +220,7 @@ class ForceEventReplanner:
         self._t_last = -math.inf
         self._dev = np.empty(self._F)
         self._f = None  # low-passed force, N
+        self.force_seen = None  # the force the last step compared with the plan (low-passed), N
         self._k_last = -1  # step of the previous event
         # measured (low-passed) force per control step, N; only kept when a window is used
         self._f_seen = np.full((len(self.T), self._F), np.nan) if self.window_points > 1 else None
@@ -262,6 +265,7 @@ class ForceEventReplanner:
             else:
                 self._f += self._a * (f_measured - self._f)
             f_measured = self._f
+        self.force_seen = f_measured
         if self._f_seen is not None:
             self._f_seen[k] = f_measured
         dev = self._dev
@@ -378,6 +382,40 @@ class ForceEventReplanner:
         m = self.model
         return m._with(weight_mean_=self._mu.copy(), weight_cov_=self._Sigma.copy(),
                        t0_=float(s0 * m.tau + m.delay), y0_=y0.copy(), yd0_=yd0.copy())
+
+
+def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float) -> float:
+    """How fast a plan's clock should run, as a fraction of real time, so that it does not let go early.
+
+    Phase stopping (Ijspeert et al. 2013, "Dynamical movement primitives: learning attractor models
+    for motor behaviors", Neural Computation 25(2), section 2.3) slows a primitive's phase while
+    the robot lags its plan. Here the clock slows only while the plan is letting go of a push that
+    the part still resists harder than the plan expects:
+
+    * the planned velocity runs against the measured force, ``velocity · f_measured < 0`` (the
+      force is the one the robot exerts, so the plan is backing off), and
+    * the measured force exceeds the expected one, ``e = |f_measured| - |f_expected| > 0``.
+
+    Then the rate is ``1 / (1 + (e / scale_n)**2)``, half speed at ``e = scale_n``; otherwise 1.
+    A time-indexed plan learned from demonstrations backs off where the demonstrated parts gave
+    way; a stiffer part has not given way yet, and the plan holds its push until it does.
+
+    Parameters
+    ----------
+    velocity : ndarray, shape (n_pos,), m/s
+        Planned velocity now.
+    f_measured, f_expected : ndarray, shape (n_force,), N
+        Measured (low-passed) and expected force now, in the frame of ``velocity``.
+    scale_n : float, N
+        Excess force that halves the clock's speed.
+    """
+    if float(np.dot(velocity, f_measured)) >= 0.0:
+        return 1.0
+    excess = math.sqrt(float(np.dot(f_measured, f_measured))) - math.sqrt(float(np.dot(f_expected, f_expected)))
+    if excess <= 0.0:
+        return 1.0
+    e = excess / scale_n
+    return 1.0 / (1.0 + e * e)
 
 
 def basis_bandwidth_hz(model) -> float:

@@ -1,4 +1,6 @@
 """Each of the five methods runs end to end on one small setup of the 1-D model."""
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -200,3 +202,78 @@ def test_setup_time_moves_contacts_to_their_setup_mean_and_keeps_the_push_speed(
         k0, k1 = int(round((tc + 0.1) / 1e-3)), int(round(min(end, tc + 1.0) / 1e-3))
         slope = np.polyfit(data.T[k0:k1], y[k0:k1], 1)[0]
         assert slope == pytest.approx(8e-3, rel=1e-6)
+
+
+class _PlanProbe:
+    """A stand-in replanner: a straight plan along +x at 0.1 m/s that turns back along -x at
+    ``t_turn_s``, expecting ``f_hat_n`` along +x; it records the times it is stepped at."""
+
+    def __init__(self, T_end_s: float, t_turn_s: float, f_hat_n: float, fire_at_s: float | None = None):
+        self.T = np.arange(int(round(T_end_s / M.DT_S)) + 1) * M.DT_S
+        sign = np.where(self.T < t_turn_s, 1.0, -1.0)
+        self.velocities = np.column_stack([0.1 * sign, 0 * self.T, 0 * self.T])
+        self.positions = np.cumsum(self.velocities, axis=0) * M.DT_S
+        self.forces = np.column_stack([np.full_like(self.T, f_hat_n), 0 * self.T, 0 * self.T])
+        self.model, self.events, self.seen, self.force_seen = None, [], [], None
+        self.fire_at_s = fire_at_s
+
+    def index(self, t):
+        return min(int(t / M.DT_S + 0.5), len(self.T) - 1)
+
+    def step(self, t, f, position=None):
+        self.seen.append(t)
+        self.force_seen = np.asarray(f, float)
+        fired = self.fire_at_s is not None and not self.events and t >= self.fire_at_s
+        if fired:
+            self.events.append(SimpleNamespace(t=t))
+        return self.positions[self.index(t)], self.velocities[self.index(t)], fired
+
+
+def _run_policy(policy, f_n: float, n_max: int = 100_000) -> int:
+    """Steps until ``policy`` says done, with a constant measured force ``f_n`` along +x."""
+    for k in range(n_max):
+        obs = SimpleNamespace(t_s=k * M.DT_S, step=k, wrench_n=np.array([f_n, 0, 0, 0, 0, 0]),
+                              ee_pos_m=np.zeros(3))
+        if policy(obs)[2]:
+            return k
+    raise AssertionError("the policy never ended")
+
+
+@pytest.mark.parametrize("excess_over_scale", [0.0, 1.0, 3.0])
+def test_phase_stopping_holds_the_push_while_the_part_resists(excess_over_scale):
+    """The clock runs on real time while the plan pushes (0.1 s) and at 1 / (1 + (e / scale)²) of
+    it while the plan backs off against e more force than expected: 1, 1/2 and 1/10 here."""
+    scale, f_hat, T_end, t_turn, settle = 2.0, 5.0, 0.2, 0.1, 0.05
+    probe = _PlanProbe(T_end, t_turn, f_hat)
+    pol = M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), settle, phase_stop_n=scale)
+    n = _run_policy(pol, f_hat + excess_over_scale * scale)
+    rate = 1.0 / (1.0 + excess_over_scale ** 2)
+    dt_clock = np.diff(probe.seen)
+    np.testing.assert_allclose(dt_clock[np.array(probe.seen[:-1]) < t_turn - 1e-9], M.DT_S, rtol=1e-9)
+    np.testing.assert_allclose(dt_clock[np.array(probe.seen[:-1]) > t_turn + M.DT_S], rate * M.DT_S, rtol=1e-9)
+    expected_steps = t_turn / M.DT_S + (T_end - t_turn) / (rate * M.DT_S) + settle / M.DT_S
+    assert abs(n - expected_steps) <= 2  # the turn's step and the end's step round by one each
+
+
+def test_without_phase_stopping_the_plan_runs_on_real_time():
+    probe = _PlanProbe(0.2, 0.1, 5.0)
+    n = _run_policy(M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), 0.05), 50.0)
+    np.testing.assert_array_equal(probe.seen, np.arange(len(probe.seen)) * M.DT_S)
+    assert n == round((0.2 + 0.05) / M.DT_S)
+
+
+def test_phase_stop_must_not_be_negative():
+    with pytest.raises(ValueError, match="phase_stop_n"):
+        M.ReplanPolicy(_PlanProbe(0.2, 0.1, 5.0), np.array([1.0, 0, 0, 0]), 0.05, phase_stop_n=-1.0)
+
+
+def test_events_are_reported_at_episode_time_when_the_clock_slows():
+    """An event at plan time 0.15 s, half a clock speed after the turn at 0.1 s, happens at episode
+    time 0.1 + 0.05 / (1/2) = 0.2 s; the metrics report that time."""
+    from poempel_sim.experiments.metrics import replan_times_s
+    probe = _PlanProbe(0.2, 0.1, 5.0, fire_at_s=0.15)
+    pol = M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), 0.05, phase_stop_n=2.0)
+    _run_policy(pol, 5.0 + 2.0)  # excess = one scale: half speed while the plan backs off
+    assert probe.events[0].t == pytest.approx(0.15, abs=M.DT_S)
+    assert replan_times_s(pol) == pol.event_times_s
+    assert pol.event_times_s[0] == pytest.approx(0.2, abs=2 * M.DT_S)

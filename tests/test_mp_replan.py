@@ -239,3 +239,16 @@ def test_event_on_force_and_measured_position_equals_joint_conditioning(model):
     newc = cc.replan(t, y0c, np.r_[state[1], cc.mean([t], 1)[0, 3:]]).mean(rp.T[k:])
     refc = old_Y[k:] + rc._w[:len(newc), None] * (newc - old_Y[k:])
     np.testing.assert_allclose(rc.Y[k:, :3], refc[:, :3], atol=1e-9)
+
+
+@pytest.mark.parametrize("v, f, f_hat, expected", [
+    ([0.0, 0.0, 0.01], [0.0, 0.0, 20.0], [0.0, 0.0, 5.0], 1.0),     # still pushing: real time
+    ([0.0, 0.0, -0.01], [0.0, 0.0, 4.0], [0.0, 0.0, 5.0], 1.0),     # backing off, less force than expected
+    ([0.0, 0.0, -0.01], [0.0, 0.0, 7.0], [0.0, 0.0, 5.0], 0.5),     # excess = scale
+    ([0.0, 0.0, -0.01], [0.0, 0.0, 11.0], [0.0, 0.0, 5.0], 0.1),    # excess = 3 scales: 1 / (1 + 9)
+    ([0.0, -0.01, -0.01], [3.0, 0.0, 4.0], [0.0, 0.0, 3.0], 0.5),   # |f| = 5 N against 3 N, v.f < 0
+    ([0.01, 0.0, 0.0], [0.0, 0.0, 30.0], [0.0, 0.0, 0.0], 1.0),     # moving across the force: v.f = 0
+])
+def test_phase_stop_rate_is_ijspeerts_factor_while_backing_off(v, f, f_hat, expected):
+    from faprodmp import phase_stop_rate
+    assert phase_stop_rate(np.array(v), np.array(f), np.array(f_hat), 2.0) == pytest.approx(expected, rel=1e-12)

@@ -31,8 +31,27 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   + measured position, (1 mm)²      35/35                   11/28 / 0/56 / 28/28  -> 39
   ================================  ======================  ========================================
 
-  On Table I's test seeds 0, 1 and 2 the chosen setting seats 5, 5 and 6 of 7 in experiment 2
+  On Table I's test seeds 0, 1 and 2 that setting seats 5, 5 and 6 of 7 in experiment 2
   (the force alone: 6, 6 and 7) and 0, 7 and 0 in row 4 (the same as the force alone).
+* **Phase stopping on release** (``phase_stop_n = 5``, seventh validation, session 8; beyond the
+  paper, whose plan runs on real time): the plan's clock slows to ``1 / (1 + (e / 5 N)**2)`` of
+  real time while the planned motion backs off against the measured force and that force exceeds
+  the expected one by ``e`` (:func:`faprodmp.phase_stop_rate`). A time-indexed plan backs off
+  where the demonstrated parts gave way; a stiffer part has not yet, and the plan now holds its
+  push until it does. The scale is δ: an excess of δ halves the clock. The candidates came from
+  diagnosis seeds 1002-1005 (experiment 2: 27/28 with 2 N, 24/28 with 5 N, 22/28 without) and
+  1002-1005, 1010, 1012 (row 4, first 3 executions: 18/18 with 2 N, against 12/18 without);
+  docs/experiments.md. Held out (1000/1001/1006/1007):
+
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
+                                    (5 cases × 7 runs)      exp. 2 / exp. 3 / row 4
+  ================================  ======================  ========================================
+  the sixth validation's choice     35/35                   25/28 / 0/56 / 21/28  -> 46
+  + phase stop 2 N                  35/35                   21/28 / 0/56 / 28/28  -> 49
+  + phase stop 5 N                  35/35                   26/28 / 0/56 / 28/28  -> 54 (chosen)
+  ================================  ======================  ========================================
+
   Fifth validation (session 6, after session 5's fix of the controller's null-space projector
   changed every episode; force only):
 
@@ -156,6 +175,12 @@ class MethodHyperParams:
     (the current command, which the plan itself gives)."""
     position_noise_m2: float = 4e-6
     """Observation noise of that position, m² ((2 mm)², chosen by the sixth validation)."""
+    phase_stop_n: float = 5.0
+    """Force scale of FA-ProDMP's phase stopping, N (:func:`faprodmp.phase_stop_rate`,
+    :class:`.methods.ReplanPolicy`): the plan's clock slows to ``1 / (1 + (e / phase_stop_n)**2)``
+    of real time while the plan backs off against a measured force that exceeds the expected one
+    by ``e``. 0: the plan runs on real time, as in the paper. 5 N (= δ) was chosen by the seventh
+    validation (module docstring)."""
     align: str = "contact"
     """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every
     demonstration piecewise linearly so that its first contact falls on the mean contact time;

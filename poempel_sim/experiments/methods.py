@@ -189,19 +189,37 @@ class ReplanPolicy:
     With ``measured_position`` the replanner also gets the measured position of the controlled
     point (``Observation.ee_pos_m``) to condition its events on.
 
+    With ``phase_stop_n`` > 0 the plan runs on its own clock instead of real time: each control
+    period advances it by ``dt`` times :func:`faprodmp.phase_stop_rate` of the plan's velocity,
+    the low-passed measured force and the plan's expected force there, with ``phase_stop_n`` as the
+    force scale. So the plan holds its push while it would back off from a part that resists more
+    than expected. The replanner, with its events, refractory time and blending, sees only that
+    clock. Once the clock has passed the plan's end, the end is held for ``settle_s`` of real time.
+    With 0 the clock is real time, as in the paper.
+
     Attributes
     ----------
     replanner : faprodmp.ForceEventReplanner
     events : list of faprodmp.ReplanEvent
+    t_plan_s : float, s
+        The plan's clock (real time when ``phase_stop_n`` is 0).
+    event_times_s : list of float, s
+        Episode time of each event (an event's own ``t`` is on the plan's clock).
     """
 
     def __init__(self, replanner, quat: np.ndarray, settle_s: float, dt_s: float = DT_S,
-                 measured_position: bool = False):
+                 measured_position: bool = False, phase_stop_n: float = 0.0):
+        if not phase_stop_n >= 0.0:
+            raise ValueError(f"phase_stop_n must be >= 0 N, got {phase_stop_n}")
         self.replanner = replanner
         self.measured_position = bool(measured_position)
+        self.phase_stop_n = float(phase_stop_n)
         self.quat = np.asarray(quat, float)
+        self.dt_s, self.settle_s = float(dt_s), float(settle_s)
         self.T_end = float(replanner.T[-1])
         self.t_stop = self.T_end + settle_s
+        self.t_plan_s = float(replanner.T[0])
+        self.event_times_s: list[float] = []
         self.model = replanner.model
 
     @property
@@ -213,10 +231,19 @@ class ReplanPolicy:
         return len(self.replanner.events)
 
     def __call__(self, obs):
-        if obs.t_s > self.T_end:  # plan over: hold its end (no replanning past it)
+        t = obs.t_s if self.phase_stop_n == 0.0 else self.t_plan_s
+        if t > self.T_end:  # plan over: hold its end (no replanning past it)
             return self.replanner.positions[-1], self.quat, obs.t_s >= self.t_stop
-        pos, _, _ = self.replanner.step(obs.t_s, obs.wrench_n[:3],
-                                        position=obs.ee_pos_m if self.measured_position else None)
+        rp = self.replanner
+        pos, _, fired = rp.step(t, obs.wrench_n[:3], position=obs.ee_pos_m if self.measured_position else None)
+        if fired:
+            self.event_times_s.append(float(obs.t_s))
+        if self.phase_stop_n > 0.0:
+            k = rp.index(t)  # the plan as this step left it (an event may have replanned it)
+            self.t_plan_s += self.dt_s * mp.phase_stop_rate(rp.velocities[k], rp.force_seen, rp.forces[k],
+                                                            self.phase_stop_n)
+            if self.t_plan_s > self.T_end:  # the settle time counts from the plan's end on real time
+                self.t_stop = obs.t_s + self.dt_s + self.settle_s
         return pos, self.quat, False
 
 
@@ -298,7 +325,8 @@ def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: Metho
             raise ValueError("a fitted model needs its TrainingSet (data=...) for the time grid")
     if method == "FA-ProDMP":
         return ReplanPolicy(make_replanner(model, data.T, hp), data.quat, hp.settle_s,
-                            measured_position=hp.event_position == "measured")
+                            measured_position=hp.event_position == "measured",
+                            phase_stop_n=hp.phase_stop_n)
     if hp.baseline_execution == "mean":
         Y = np.asarray(model.mean(data.T), float)[:, :3]
     elif hp.baseline_execution == "sample":

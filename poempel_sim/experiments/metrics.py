@@ -56,7 +56,7 @@ class ExecutionMetrics:
 def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment: str, seed: int,
                       index: int) -> ExecutionMetrics:
     """Metrics of an episode run by ``policy`` (its ``events`` give the replanning events)."""
-    times = _replan_times_s(policy)
+    times = replan_times_s(policy)
     return ExecutionMetrics(method=method, experiment=experiment, config=result.config, seed=int(seed),
                             index=int(index), position_error_cm=float(result.position_error_m) * 100.0,
                             success=bool(result.success), peak_force_n=float(result.peak_force_n),
@@ -64,9 +64,31 @@ def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment:
                             diverged=bool(result.diverged), replan_times_s=times)
 
 
-def _replan_times_s(policy) -> list:
-    """Times of the policy's replanning events, s (none for open-loop policies)."""
+def replan_times_s(policy) -> list:
+    """Episode times of the policy's replanning events, s (none for open-loop policies).
+
+    A plan with phase stopping runs on its own clock, and its events carry that clock's time; the
+    policy also records when each one happened (``event_times_s``), which is what this returns.
+    """
+    times = getattr(policy, "event_times_s", None)
+    if times is not None:
+        return [float(t) for t in times]
     return [float(ev.t) for ev in (getattr(policy, "events", []) or [])]
+
+
+def distribution_data(policy, data) -> dict:
+    """Prior and conditioned (after all events of one execution) mean and std of an FA-ProDMP policy.
+
+    On every 10th step of the training grid ``data.T``, s, with the demonstrations beside them and
+    the events' times on the plan's clock (the grid's own time).
+    """
+    prior, post = policy.replanner.model, policy.replanner.conditioned_model()
+    T = data.T[::10]
+    out = {"t_s": T.tolist(), "demo_pos": data.positions[:, ::10].tolist(),
+           "demo_force": data.forces[:, ::10].tolist(), "event_s": [float(e.t) for e in policy.events]}
+    for name, mdl in (("prior", prior), ("conditioned", post)):
+        out[name] = {"mean": mdl.mean(T).tolist(), "std": mdl.std(T).tolist()}
+    return out
 
 
 def run_execution(run_fn, config: str, policy, episode_seed: int, duration_s: float, *, method: str,
@@ -85,7 +107,7 @@ def run_execution(run_fn, config: str, policy, episode_seed: int, duration_s: fl
     try:
         ep = run_fn(config, policy, int(episode_seed), duration_s=duration_s)
     except SimulationDiverged as e:
-        times = _replan_times_s(policy)
+        times = replan_times_s(policy)
         return None, ExecutionMetrics(method=method, experiment=experiment, config=str(config), seed=int(seed),
                                       index=int(index), position_error_cm=None, success=False,
                                       peak_force_n=None, n_replans=len(times), time_to_insertion_s=None,

@@ -61,7 +61,7 @@ from poempel_cad.config import Config, decode
 from . import methods as M
 from .geometry import SocketTarget
 from .hyper import HYPER, MethodHyperParams
-from .metrics import drawn_demo_fields, run_execution
+from .metrics import distribution_data, drawn_demo_fields, replan_times_s, run_execution
 from .openloop import OpenLoopMemo
 from .operator import Demonstration, Operator, OperatorParams, collect_demonstrations, record_demonstration
 
@@ -186,7 +186,7 @@ def _default_run_fn():
 def _trace(ep, policy, every: int = 10) -> dict:
     return {"t_s": ep.t_s[::every].tolist(), "cmd": ep.commanded_pos_m[::every].tolist(),
             "pos": ep.actual_pos_m[::every].tolist(), "force": ep.wrench_n[::every, :3].tolist(),
-            "events_s": [float(e.t) for e in getattr(policy, "events", [])]}
+            "events_s": replan_times_s(policy)}
 
 
 def _max_command_depth_mm(ep, target: SocketTarget) -> float:
@@ -280,7 +280,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             if keep_traces and ep is not None:
                 traces.append(_trace(ep, policy) | {"config": high_cfg})
                 if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
-                    run.extras["conditioned"] = _distributions(policy, data)
+                    run.extras["conditioned"] = distribution_data(policy, data)
             if progress:
                 progress(f"{m} {len(rows)}/{n_exec}")
         run.rows[m] = rows
@@ -290,17 +290,6 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
         timing[m] = time.perf_counter() - tm
     run.extras["timing_s"] = timing
     return run
-
-
-def _distributions(policy, data) -> dict:
-    """Prior and conditioned mean and std of the FA-ProDMP (as :mod:`.protocol` keeps them)."""
-    prior, post = policy.replanner.model, policy.replanner.conditioned_model()
-    T = data.T[::10]
-    out = {"t_s": T.tolist(), "demo_pos": data.positions[:, ::10].tolist(),
-           "demo_force": data.forces[:, ::10].tolist(), "event_s": [float(e.t) for e in policy.events]}
-    for name, mdl in (("prior", prior), ("conditioned", post)):
-        out[name] = {"mean": mdl.mean(T).tolist(), "std": mdl.std(T).tolist()}
-    return out
 
 
 def summary_lines(run) -> list[str]:

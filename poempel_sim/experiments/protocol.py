@@ -31,7 +31,7 @@ from poempel_cad.config import Config, decode
 
 from . import methods as M
 from .hyper import HYPER, MethodHyperParams
-from .metrics import drawn_demo_fields, run_execution
+from .metrics import distribution_data, drawn_demo_fields, replan_times_s, run_execution
 from .openloop import OpenLoopMemo
 from .operator import OperatorParams, collect_demonstrations
 
@@ -129,7 +129,7 @@ class ExperimentRun:
 def _trace(ep, policy, every: int = 10) -> dict:
     return {"t_s": ep.t_s[::every].tolist(), "cmd": ep.commanded_pos_m[::every].tolist(),
             "pos": ep.actual_pos_m[::every].tolist(), "force": ep.wrench_n[::every, :3].tolist(),
-            "events_s": [float(e.t) for e in getattr(policy, "events", [])]}
+            "events_s": replan_times_s(policy)}
 
 
 def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Callable, target_fn: Callable,
@@ -189,21 +189,9 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                 if keep_traces and ep is not None:
                     traces.append(_trace(ep, policy) | {"config": test_cfg})
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
-                        run.extras["conditioned"] = _distributions(policy, data)
+                        run.extras["conditioned"] = distribution_data(policy, data)
         run.rows[m] = rows
         run.extras.setdefault("executions_reused", {})[m] = run_open.reused if reuse_open_loop else 0
         if keep_traces:
             run.traces[m] = traces
     return run
-
-
-def _distributions(policy, data) -> dict:
-    """Prior and conditioned (after all events of one execution) mean and std of the FA-ProDMP."""
-    prior, post = policy.replanner.model, policy.replanner.conditioned_model()
-    T = data.T[::10]
-    out = {"t_s": T.tolist(), "demo_pos": data.positions[:, ::10].tolist(),
-           "demo_force": data.forces[:, ::10].tolist(),
-           "event_s": [float(e.t) for e in policy.events]}
-    for name, mdl in (("prior", prior), ("conditioned", post)):
-        out[name] = {"mean": mdl.mean(T).tolist(), "std": mdl.std(T).tolist()}
-    return out

@@ -43,7 +43,7 @@ from .operator import OperatorParams, collect_demonstrations
 VALIDATION_SEEDS = (1000, 1001, 1006, 1007)
 #: The candidate the rule chose (hyper.py's table, sixth validation): HYPER carries exactly these
 #: values (with :data:`_DEFAULTS` for the fields the candidate does not name).
-CHOSEN = "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)²"
+CHOSEN = "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N"
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
 #: Every candidate names every field it varies (``accumulate`` and ``align`` included), so that a
 #: candidate means the same setting whatever ``HYPER`` holds.
@@ -72,9 +72,16 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
                   event_position="measured", position_noise_m2=4e-6),
               "δ 5 N, (2 N)², basis low-pass, measured position (1 mm)²": dict(
                   delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
-                  event_position="measured", position_noise_m2=1e-6)}
+                  event_position="measured", position_noise_m2=1e-6),
+              "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 2 N": dict(
+                  delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                  event_position="measured", position_noise_m2=4e-6, phase_stop_n=2.0),
+              "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N": dict(
+                  delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                  event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0)}
 #: Fields every candidate that does not name them takes (the paper's single-sample event).
-_DEFAULTS = dict(window_s=0.0, window_points=1, event_position="none", position_noise_m2=1e-6)
+_DEFAULTS = dict(window_s=0.0, window_points=1, event_position="none", position_noise_m2=1e-6,
+                 phase_stop_n=0.0)
 
 
 def _demos(experiment: str, seed: int, run_fn, target_fn):
