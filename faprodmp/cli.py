@@ -82,8 +82,9 @@ def _condition(model, t, forces, positions, force_noise, position_noise):
     pd, pv = _parse_assignments(positions, model.position_names, "position")
     if not fd and not pd:
         raise ValueError("give at least one --force NAME=VALUE or --position NAME=VALUE")
-    if not model.t0_ <= t <= model.t0_ + 5 * model.tau:
-        raise ValueError(f"--t {t}: outside the movement [{model.t0_:g}, {model.t0_ + model.tau:g}] s")
+    if not model.t0_ <= t <= model.t0_ + model.tau:
+        raise ValueError(f"--t {t}: outside the movement [{model.t0_:g}, {model.t0_ + model.tau:g}] s; "
+                         "give a time within it")
     return model.condition(t, positions=pv or None, forces=fv or None, position_dims=pd or None,
                            force_dims=fd or None, position_noise=position_noise, force_noise=force_noise)
 

@@ -6,6 +6,9 @@ arguments and turn every user error (a ``ValueError`` from the library) into a o
 """
 from __future__ import annotations
 
+import os
+import tempfile
+
 from pathlib import Path
 
 import click
@@ -33,9 +36,35 @@ def _short_check_summary(result) -> list[str]:
     return lines
 
 
+
+class OutputDir(click.Path):
+    """An output directory, checked before any work: the part of the path that exists must be a
+    directory that can be written (a temporary file is made and removed there; nothing stays)."""
+
+    def __init__(self):
+        super().__init__(file_okay=False)
+
+    def convert(self, value, param, ctx):
+        value = super().convert(value, param, ctx)
+        p = Path(value).absolute()
+        while not p.exists() and p != p.parent:
+            p = p.parent
+        if not p.is_dir():
+            self.fail(f"{value!r}: {p} is not a directory; give a directory that can be created", param, ctx)
+        try:  # os.access says yes to root even where nothing can be created (/proc, read-only mounts)
+            with tempfile.TemporaryFile(dir=p):
+                pass
+        except OSError as e:
+            self.fail(f"{value!r}: {p} cannot be written ({e.strerror}); give a directory you can write to",
+                      param, ctx)
+        return value
+
+
+OUTPUT_DIR = OutputDir()
+
 @click.command("cad")
 @click.argument("config", default=DEFAULT_CONFIG, metavar="[CONFIG]")
-@click.option("--out", "out_dir", default=DEFAULT_OUT, show_default=True, type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", default=DEFAULT_OUT, show_default=True, type=OUTPUT_DIR,
               help="Output directory; files go to OUT/<CONFIG>/.")
 @click.option("--part", "parts", multiple=True, metavar="NAME",
               help="Build only this part (repeatable): plug, socket, and any registered part. Default: all.")
@@ -142,7 +171,7 @@ def encode_command(plug: str, layout: str, target: str, roll: str, tilt: str, ya
 
 
 @click.command("stiffness-set")
-@click.option("--out", "out_dir", default=DEFAULT_OUT, show_default=True, type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", default=DEFAULT_OUT, show_default=True, type=OUTPUT_DIR,
               help="Output directory; files go to OUT/stiffness-set/.")
 def stiffness_set_command(out_dir: str) -> None:
     """Export all 16 plugs (levels 0–F) as a calibration set, with their stiffness table.

@@ -26,16 +26,16 @@ from poempel_sim.experiments import cli as exp_cli
 
 
 class _Root(click.Group):
-    """Root group: an OSError that escapes a command (an output path that cannot be created or
+    """Root group: an OSError that escapes a command (a path that cannot be read, created or
     written) becomes one line, and usage errors print as one line too (no Usage: block)."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except OSError as e:
+        except OSError as e:  # reading or writing a path; the library says what it was doing otherwise
             what = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else (str(e) or type(e).__name__)
-            raise click.ClickException(f"cannot write the output ({what}); give --out a directory that "
-                                       "can be created and written") from None
+            raise click.ClickException(f"cannot use a path ({what}); check that inputs exist and give --out "
+                                       "a directory that can be created and written") from None
 
     def main(self, *args, standalone_mode: bool = True, **kwargs):
         if not standalone_mode:

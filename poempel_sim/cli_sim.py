@@ -13,6 +13,8 @@ import time
 
 import click
 
+from poempel_cad.cli import OUTPUT_DIR
+
 from . import scene as S
 
 _CONFIG_HELP = "six hex digits P S H O X Y, e.g. 3A0077"
@@ -24,7 +26,7 @@ def _user_error(e: Exception) -> click.ClickException:
 
 @click.command("scene")
 @click.argument("config", metavar="CONFIG")
-@click.option("--out", "out_dir", default="scenes", show_default=True, type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", default="scenes", show_default=True, type=OUTPUT_DIR,
               help="Parent folder; the scene is written to OUT/CONFIG/.")
 @click.option("--decomposer", type=click.Choice(S.DECOMPOSERS), default="mixed", show_default=True,
               help="exact: exact pieces for socket and plug, primitives for the rest; mixed: exact pieces "

@@ -91,14 +91,16 @@ def test_usage_errors_are_one_line_with_a_pointer_to_help(runner, args, message,
     assert res.output.count("\n") == 1 and "Usage:" not in res.output
 
 
-def test_an_output_that_cannot_be_written_is_one_line(runner, tmp_path):
+@pytest.mark.parametrize("command", [["cad", "3A0077", "--part", "plug"], ["scene", "3A0077"], ["experiments"],
+                                     ["evaluate"], ["stiffness-set"]])
+def test_an_output_that_cannot_be_written_is_refused_before_any_work(runner, tmp_path, command):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a directory")
-    res = runner.invoke(main, ["cad", "3A0077", "--part", "plug", "--out", str(blocker / "sub")])
-    assert res.exit_code == 1
-    assert res.output.startswith("Error: cannot write the output (") and "give --out a directory" in res.output
+    res = runner.invoke(main, command + ["--out", str(blocker / "sub")])
+    assert res.exit_code == 2
+    assert res.output.startswith("Error: Invalid value for '--out'") and "is not a directory" in res.output
     assert res.output.count("\n") == 1 and "Traceback" not in res.output
-    assert blocker.read_text() == "not a directory"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"] and blocker.read_text() == "not a directory"
 
 
 def test_encode_builds_the_string(runner):

@@ -167,6 +167,7 @@ def test_cli_bad_inputs_one_line(tmp_path, fitted):
     _one_line_error(run(mp, ["condition", str(fitted), "--t", "0.7", "--force", "z-3"]), "NAME=VALUE")
     _one_line_error(run(mp, ["condition", str(fitted), "--t", "0.7", "--force", "w=-3"]), "unknown force")
     _one_line_error(run(mp, ["condition", str(fitted), "--t", "0.7", "--force", "z=abc"]), "not a number")
+    _one_line_error(run(mp, ["condition", str(fitted), "--t", "3", "--force", "z=-3"]), "outside the movement")
     _one_line_error(run(mp, ["plot", str(fitted), "--out", str(tmp_path / "f.png"),
                              "--condition-force", "z=-30"]), "need --t")
     assert not (tmp_path / "m.npz").exists()

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import click
 
+from poempel_cad.cli import OUTPUT_DIR
 from poempel_sim.progress import Progress
 
 
@@ -99,7 +100,7 @@ def write_details(summaries: dict, runs: dict, path) -> Path:
 @click.command("experiments")
 @click.option("--config", default="3A0077", show_default=True,
               help="Base configuration of Table I (soft plug, vertical).")
-@click.option("--out", default="results_out/experiments", show_default=True, type=click.Path(file_okay=False))
+@click.option("--out", default="results_out/experiments", show_default=True, type=OUTPUT_DIR)
 @click.option("--model", type=click.Choice(["auto", "mujoco", "toy1d"]), default="auto", show_default=True,
               help="Episode model: the MuJoCo scene, the quick 1-D model, or the scene when available.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0))
@@ -136,7 +137,7 @@ def _parse_seeds(text: str) -> list[int]:
                    "(e.g. 3A00?? with ? wildcards, or a regular expression over 'all').")
 @click.option("--workers", type=click.IntRange(1), default=None, help="Local worker processes (default: CPU count).")
 @click.option("--scheduler", default=None, help="Address of a Dask distributed scheduler (tcp://host:8786).")
-@click.option("--out", default="results_out/evaluate", show_default=True, type=click.Path(file_okay=False))
+@click.option("--out", default="results_out/evaluate", show_default=True, type=OUTPUT_DIR)
 @click.option("--model", type=click.Choice(["auto", "mujoco", "toy1d"]), default="auto", show_default=True)
 @click.option("--seeds", default="0", show_default=True, help="Comma-separated experiment seeds.")
 @click.option("--executions", "n_exec", default=7, show_default=True, type=click.IntRange(1))
