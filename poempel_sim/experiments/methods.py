@@ -13,7 +13,8 @@ ProMP      the mean of a ProMP trained on all demonstrations (``HYPER.baseline_e
 ProDMP     the mean of a ProDMP trained on all demonstrations (likewise)
 FA-ProDMP  the mean of an FA-ProDMP over [positions; forces] trained on all demonstrations, executed
            closed loop by :class:`faprodmp.ForceEventReplanner` on the measured force (and, with
-           ``HYPER.event_position = "measured"``, the measured position at each event)
+           ``HYPER.event_position = "measured"``, the measured position at each event), on a clock
+           with phase stopping on release (``HYPER.phase_stop_n``, :class:`ReplanPolicy`)
 =========  ==========================================================================================
 
 The probabilistic primitives are trained on demonstrations brought to a common duration (their
