@@ -192,11 +192,14 @@ def test_fast_path_matches_python_controller_in_scene_insertion(capsys):
     insertion (crest commanded 1 mm past the target groove in 3 s), compared up to and including the
     first click:
 
-    * position of ``plug_tcp``: within 1 mm at every step (measured ≈ 0.5 mm; ≈ 0.25 mm already in free
-      space, from the fast path's missing null-space, Coriolis and torque-rate terms);
-    * first click into groove 1 within 50 ms (measured ≈ 20 ms);
-    * force along the insertion axis: peak within 20 % (measured ≈ 6 %) and mean over the contact
-      phase within 1 N.
+    * position of ``plug_tcp``: within 1 mm at every step (measured 0.18 mm in session 8; the fast
+      path lacks the null-space, Coriolis and torque-rate terms);
+    * first click into groove 1 within 50 ms (measured 5 ms);
+    * force along the insertion axis: peak within 20 % (measured 0.3 %) and mean over the contact
+      phase within 1 N (measured 0.12 N).
+
+    The margins are those of the earlier scene, where the paths differed by about 0.5 mm, 20 ms and
+    6 %; the test prints what it measures.
 
     Forces are not compared sample by sample: the entrance and click events happen a few ms apart in
     the two runs, so the same force step appears shifted in time. After the first click the runs

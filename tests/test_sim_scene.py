@@ -65,10 +65,20 @@ def test_sample_compiles_and_steps_or_is_refused_in_one_line(capsys):
               f"{len(refused)} refused:")
         for code, msg in refused.items():
             print(f"  {code}: {msg}")
-    # every refusal names the configuration or the bad digit
+    # every refusal names the configuration or the bad digit, and exactly the strings the encoding
+    # rejects are refused: every valid configuration of the sample builds, compiles and steps
     for code, msg in refused.items():
         assert code in msg or "digit" in msg
-    assert len(refused) < len(SAMPLE)
+    assert set(refused) == {code for code in SAMPLE if not _decodes(code)}
+
+
+def _decodes(code: str) -> bool:
+    from poempel_cad.config import decode
+    try:
+        decode(code)
+    except ValueError:
+        return False
+    return True
 
 
 def test_default_scene_names_and_frames():
