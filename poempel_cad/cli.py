@@ -6,7 +6,6 @@ arguments and turn every user error (a ``ValueError`` from the library) into a o
 """
 from __future__ import annotations
 
-import os
 import tempfile
 
 from pathlib import Path
