@@ -7,7 +7,6 @@ arguments and turn every user error (a ``ValueError`` from the library) into a o
 from __future__ import annotations
 
 import tempfile
-
 from pathlib import Path
 
 import click
