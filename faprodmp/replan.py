@@ -281,10 +281,50 @@ class ForceEventReplanner:
         return self.positions[k], self.velocities[k], fired
 
     # ------------------------------------------------------------------ event
-    def _event(self, t: float, k: int, f_measured, state, total: float, position=None) -> None:
+    def observe(self, t: float, f_seen: np.ndarray, dims=None, state=None, position=None,
+                condition_position: bool | None = None) -> ReplanEvent:
+        """Replan now on the given force dims, whatever the deviation and the refractory time.
+
+        For a plan that takes over from another one (:class:`faprodmp.ModeSwitchingReplanner`):
+        copy the executed plan into :attr:`positions` and :attr:`velocities` first, and the
+        event blends from it to this model's conditioned plan.
+
+        Parameters
+        ----------
+        t : float, s
+        f_seen : ndarray, shape (n_force,), N
+            The measured force, already low-passed; it also becomes this replanner's low-pass
+            state.
+        dims : sequence of int, optional
+            Force dims to condition on; default those of the largest deviations from this plan's
+            expected force that cover ``coverage`` of their sum, as at an event.
+        state, position
+            As for :meth:`step`.
+        condition_position : bool, optional
+            Whether to condition on a position too; default this replanner's setting.
+
+        Returns
+        -------
+        ReplanEvent
+        """
+        k = self.index(t)
+        f = np.array(f_seen, dtype=float)
+        self._f = f.copy() if self._a < 1.0 else None
+        self.force_seen = f
+        if self._f_seen is not None:
+            self._f_seen[k] = f
+        np.abs(self.forces[k] - f, out=self._dev)
+        self._event(t, k, f, state, float(self._dev.sum()), position,
+                    dims=None if dims is None else np.asarray(dims, dtype=int).reshape(-1),
+                    condition_position=condition_position)
+        return self.events[-1]
+
+    def _event(self, t: float, k: int, f_measured, state, total: float, position=None, dims=None,
+               condition_position: bool | None = None) -> None:
         D, K1, tau = self._D, self._K1, self.model.tau
         dev = self._dev.copy()
-        dims = select_dims(dev, self.coverage)
+        if dims is None:
+            dims = select_dims(dev, self.coverage)
         f_sel = np.asarray(f_measured, dtype=float)[dims]
         mu, Sigma, anchor = (self._mu, self._Sigma, self._anchor) if self.accumulate else self._prior
         s0, Phi0, dPhi0, y0, yd0 = anchor
@@ -294,7 +334,7 @@ class ForceEventReplanner:
         m = len(dims)
         groups = [(kj, D + dims, f_obs[i * m:(i + 1) * m], self.force_noise[dims])
                   for i, kj in enumerate(steps)]
-        if self.condition_position:
+        if self.condition_position if condition_position is None else condition_position:
             py0 = position if position is not None else (self.positions[k] if state is None else state[0])
             kj, cols, vals, noise = groups[-1]
             groups[-1] = (kj, np.r_[cols, np.arange(D)], np.r_[vals, np.asarray(py0, float).reshape(D)],

@@ -277,3 +277,50 @@ def test_events_are_reported_at_episode_time_when_the_clock_slows():
     assert probe.events[0].t == pytest.approx(0.15, abs=M.DT_S)
     assert replan_times_s(pol) == pol.event_times_s
     assert pol.event_times_s[0] == pytest.approx(0.2, abs=2 * M.DT_S)
+
+
+@pytest.fixture(scope="module")
+def two_socket_demos():
+    """Experiment 3's two sockets on the 1-D model, 3 demonstrations each, from the one start pose."""
+    import functools
+    des = protocol.design("position", "3A0077")
+    run = functools.partial(toy1d.run_episode, start_from=des.start)
+    rng = np.random.default_rng(0)
+    return [d for cfg, _ in des.train for d in collect_demonstrations(cfg, 3, rng, run, toy_socket_target)]
+
+
+def test_modes_of_the_end_pose_are_the_sockets_with_one_basis_spacing(two_socket_demos):
+    """``modes = "end_pose"`` learns one FA-ProDMP per socket (the sockets lie 24 mm apart), each
+    with K scaled by its duration over the shortest one's, and the policy weighs them by their
+    numbers of demonstrations."""
+    import dataclasses
+    from poempel_sim.experiments.hyper import HYPER
+    hp = dataclasses.replace(HYPER, modes="end_pose")
+    demos = two_socket_demos
+    ms = M.fit_model("FA-ProDMP", M.training_set(demos), hp, demos=demos)
+    assert isinstance(ms, M.ModeSet)
+    configs = [d.config for d in demos]
+    assert [configs[i] for i in np.flatnonzero(ms.labels == 0)] == [configs[0]] * 3
+    assert [configs[i] for i in np.flatnonzero(ms.labels == 1)] == [configs[3]] * 3
+    taus = [float(d.T[-1]) for d in ms.data]
+    assert [m.n_basis for m in ms.models] == [round(HYPER.n_basis * t / min(taus)) for t in taus]
+    for data, m in zip(ms.data, ms.models):
+        assert data.positions.shape[0] == 3 and m.tau == pytest.approx(data.T[-1])
+    pol = M.make_policy("FA-ProDMP", ms, np.random.default_rng(0), hp, data=M.training_set(demos))
+    np.testing.assert_allclose(np.exp(pol.replanner.log_weights), [0.5, 0.5])
+
+
+def test_one_mode_is_the_one_gaussian(demos):
+    """On one setup the demonstrations are one mode, and ``"end_pose"`` is the paper's model."""
+    import dataclasses
+    from poempel_sim.experiments.hyper import HYPER
+    data = M.training_set(demos)
+    one = M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="one"))
+    pose = M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="end_pose"), demos=demos)
+    assert type(pose) is type(one)
+    np.testing.assert_array_equal(pose.weight_mean_, one.weight_mean_)
+    np.testing.assert_array_equal(pose.weight_cov_, one.weight_cov_)
+    with pytest.raises(ValueError, match="needs the demonstrations"):
+        M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="end_pose"))
+    with pytest.raises(ValueError, match="modes must be one of"):
+        M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="gmm"), demos=demos)

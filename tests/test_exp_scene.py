@@ -59,3 +59,21 @@ def test_method_runs_end_to_end_on_the_scene(scene, demos, method):
     else:  # nearer the target than half the groove pitch (2.5 mm): 3 mm would pass the wrong groove
         half_pitch_m = 0.5e-3 * min(np.diff(decode(CONFIG).groove_depths_mm))
         assert ep.position_error_m < half_pitch_m, (method, ep.seated_groove, ep.position_error_m)
+
+
+@pytest.mark.slow
+def test_modes_seat_both_sockets_of_experiment_3_where_one_gaussian_averages(scene):
+    """Experiment 3 on the scene, 7 demonstrations per socket and one execution at each: ProDMP's one Gaussian ends between
+    the sockets (24 mm apart), while FA-ProDMP with a mode per socket seats the plug in both."""
+    import dataclasses
+    from poempel_sim.experiments import protocol
+    from poempel_sim.experiments.hyper import HYPER
+    hp = dataclasses.replace(HYPER, modes="end_pose")
+    run = protocol.run_experiment("position", protocol.table_config("position"), 3, scene.run_fn, scene.target_fn,
+                                  methods=("ProDMP", "FA-ProDMP"), n_demos=7, n_exec=1, hp=hp)
+    fa, pro = run.rows["FA-ProDMP"], run.rows["ProDMP"]
+    assert sorted(r["config"] for r in fa) == sorted(protocol.design("position", CONFIG).test)
+    assert all(r["success"] for r in fa), [(r["config"], r["position_error_cm"]) for r in fa]
+    assert not any(r["success"] for r in pro)
+    # between the sockets: each more than a groove pitch (2.5 mm) from its own seat
+    assert all(r["position_error_cm"] > 0.25 for r in pro), [r["position_error_cm"] for r in pro]

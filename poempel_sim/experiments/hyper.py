@@ -52,6 +52,27 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   + phase stop 5 N                  35/35                   26/28 / 0/56 / 28/28  -> 54 (chosen)
   ================================  ======================  ========================================
 
+* **Modes of the end pose** (``modes = "end_pose"``, eighth validation, session 9; beyond the
+  paper): the demonstrations are split by their final commanded positions
+  (:func:`faprodmp.split_modes`), one FA-ProDMP is learned per mode, and
+  :class:`faprodmp.ModeSwitchingReplanner` executes the most probable, weighed by the measured
+  force. Where the demonstrations end at one pose (experiment 2, row 4, every demonstration-setup
+  case) the model is the single Gaussian, so those rows are unchanged; experiment 3's two sockets
+  are two modes. The mechanism was developed on diagnosis seeds 1002-1005 and 1008-1027
+  (docs/experiments.md). An earlier version of it was run once on the validation seeds
+  (experiment 3: 7, 14, 13 and 7 of 14). Two of the changes that followed were developed on
+  diagnosis seed failures only (1016, 1027): weighing only where contact is in question, starting
+  with the mode that expects contact soonest, and 19:1 odds to switch. Then the validation was run
+  again with the final code:
+
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
+                                    (5 cases × 7 runs)      exp. 2 / exp. 3 / row 4
+  ================================  ======================  ========================================
+  the seventh validation's choice   35/35                   26/28 / 0/56 / 28/28  -> 54
+  + modes of the end pose           35/35                   26/28 / 56/56 / 28/28 -> 110 (chosen)
+  ================================  ======================  ========================================
+
   Fifth validation (session 6, after session 5's fix of the controller's null-space projector
   changed every episode; force only):
 
@@ -181,6 +202,13 @@ class MethodHyperParams:
     of real time while the plan backs off against a measured force that exceeds the expected one
     by ``e``. 0: the plan runs on real time, as in the paper. 5 N (= δ) was chosen by the seventh
     validation (module docstring)."""
+    modes: str = "end_pose"
+    """What FA-ProDMP learns its distribution over: ``"one"`` -- one Gaussian over every
+    demonstration's weights, as in the paper; ``"end_pose"`` -- one per mode of the
+    demonstrations' final commanded positions (:func:`faprodmp.split_modes`), executed by
+    :class:`faprodmp.ModeSwitchingReplanner`, which weighs the modes by how well each predicts
+    the measured force. With one mode the two are the same. The eighth validation chose
+    ``"end_pose"`` (module docstring)."""
     align: str = "contact"
     """Time base of the training set (:func:`.methods.training_set`): ``"contact"`` warps every
     demonstration piecewise linearly so that its first contact falls on the mean contact time;

@@ -14,7 +14,9 @@ ProDMP     the mean of a ProDMP trained on all demonstrations (likewise)
 FA-ProDMP  the mean of an FA-ProDMP over [positions; forces] trained on all demonstrations, executed
            closed loop by :class:`faprodmp.ForceEventReplanner` on the measured force (and, with
            ``HYPER.event_position = "measured"``, the measured position at each event), on a clock
-           with phase stopping on release (``HYPER.phase_stop_n``, :class:`ReplanPolicy`)
+           with phase stopping on release (``HYPER.phase_stop_n``, :class:`ReplanPolicy`); with
+           ``HYPER.modes = "end_pose"`` one such model per mode of the demonstrations' end poses,
+           the most probable executed (:func:`fit_modes`, :class:`faprodmp.ModeSwitchingReplanner`)
 =========  ==========================================================================================
 
 The probabilistic primitives are trained on demonstrations brought to a common duration (their
@@ -24,6 +26,7 @@ length, with one landmark: every first contact falls at the mean normalised cont
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,7 +188,8 @@ class PlanPolicy:
 
 
 class ReplanPolicy:
-    """FA-ProDMP closed loop: the :class:`faprodmp.ForceEventReplanner` fed with the measured force.
+    """FA-ProDMP closed loop: the :class:`faprodmp.ForceEventReplanner` (or the
+    :class:`faprodmp.ModeSwitchingReplanner` over several) fed with the measured force.
 
     With ``measured_position`` the replanner also gets the measured position of the controlled
     point (``Observation.ee_pos_m``) to condition its events on.
@@ -217,8 +221,7 @@ class ReplanPolicy:
         self.phase_stop_n = float(phase_stop_n)
         self.quat = np.asarray(quat, float)
         self.dt_s, self.settle_s = float(dt_s), float(settle_s)
-        self.T_end = float(replanner.T[-1])
-        self.t_stop = self.T_end + settle_s
+        self.t_stop = float(replanner.T[-1]) + settle_s
         self.t_plan_s = float(replanner.T[0])
         self.event_times_s: list[float] = []
         self.model = replanner.model
@@ -231,11 +234,19 @@ class ReplanPolicy:
     def n_replans(self) -> int:
         return len(self.replanner.events)
 
+    @property
+    def T_end(self) -> float:
+        """End of the executed plan on its clock, s (a switch of mode may change it)."""
+        return float(self.replanner.T[-1])
+
     def __call__(self, obs):
-        t = obs.t_s if self.phase_stop_n == 0.0 else self.t_plan_s
-        if t > self.T_end:  # plan over: hold its end (no replanning past it)
-            return self.replanner.positions[-1], self.quat, obs.t_s >= self.t_stop
         rp = self.replanner
+        t = obs.t_s if self.phase_stop_n == 0.0 else self.t_plan_s
+        T_end = float(rp.T[-1])
+        if t > T_end:  # plan over: hold its end (no replanning past it)
+            if self.phase_stop_n == 0.0:
+                self.t_stop = T_end + self.settle_s
+            return rp.positions[-1], self.quat, obs.t_s >= self.t_stop
         pos, _, fired = rp.step(t, obs.wrench_n[:3], position=obs.ee_pos_m if self.measured_position else None)
         if fired:
             self.event_times_s.append(float(obs.t_s))
@@ -243,13 +254,71 @@ class ReplanPolicy:
             k = rp.index(t)  # the plan as this step left it (an event may have replanned it)
             self.t_plan_s += self.dt_s * mp.phase_stop_rate(rp.velocities[k], rp.force_seen, rp.forces[k],
                                                             self.phase_stop_n)
-            if self.t_plan_s > self.T_end:  # the settle time counts from the plan's end on real time
+            if self.t_plan_s > T_end:  # the settle time counts from the plan's end on real time
                 self.t_stop = obs.t_s + self.dt_s + self.settle_s
         return pos, self.quat, False
 
 
-def fit_model(method: str, data: TrainingSet, hp: MethodHyperParams = HYPER):
-    """Train the ProMP, ProDMP or FA-ProDMP of ``method`` on all demonstrations."""
+@dataclass
+class ModeSet:
+    """FA-ProDMP per mode of the demonstrations (``HYPER.modes = "end_pose"``).
+
+    Attributes
+    ----------
+    labels : ndarray of int, shape (n_demos,)
+        Mode of each demonstration (:func:`faprodmp.split_modes` of their final commanded positions).
+    data : list of TrainingSet
+        Each mode's demonstrations on their own time grid.
+    models : list of faprodmp.FAProDMP
+    weights : ndarray, shape (n_modes,)
+        Prior weights: the modes' numbers of demonstrations.
+    """
+
+    labels: np.ndarray
+    data: list
+    models: list
+    weights: np.ndarray
+
+
+#: What FA-ProDMP learns its distribution over (:attr:`MethodHyperParams.modes`).
+MODES = ("one", "end_pose")
+
+
+def fit_modes(demos: list[Demonstration], hp: MethodHyperParams = HYPER):
+    """FA-ProDMP per mode of the demonstrations' final commanded positions.
+
+    Returns a :class:`ModeSet` when :func:`faprodmp.split_modes` finds more than one mode, else
+    None (then one FA-ProDMP over all demonstrations is the model).
+    """
+    labels = mp.split_modes(np.array([d.pos_m[-1] for d in demos]))
+    n_modes = int(labels.max()) + 1
+    if n_modes == 1:
+        return None
+    data = [training_set([d for d, c in zip(demos, labels) if c == m], align=hp.align) for m in range(n_modes)]
+    # one basis spacing for every mode, the one K gives the shortest: with K fixed, a mode that
+    # lasts longer would be resolved more coarsely and its brief push through the click smoothed
+    # away (a far socket's mean command then peaked 0.1 mm past the seat instead of 0.5 mm)
+    shortest = min(float(d.T[-1]) for d in data)
+    models = [fit_model("FA-ProDMP", d, dataclasses.replace(
+        hp, modes="one", n_basis=int(round(hp.n_basis * float(d.T[-1]) / shortest)))) for d in data]
+    return ModeSet(labels, data, models, np.bincount(labels).astype(float))
+
+
+def fit_model(method: str, data: TrainingSet, hp: MethodHyperParams = HYPER, demos=None):
+    """Train the ProMP, ProDMP or FA-ProDMP of ``method`` on all demonstrations.
+
+    With ``hp.modes = "end_pose"``, FA-ProDMP is learned per mode of the demonstrations
+    (:func:`fit_modes`, which needs ``demos``) when they have more than one; the result is then a
+    :class:`ModeSet`.
+    """
+    if method == "FA-ProDMP" and hp.modes != "one":
+        if hp.modes not in MODES:
+            raise ValueError(f"modes must be one of {', '.join(MODES)}, got {hp.modes!r}")
+        if demos is None:
+            raise ValueError("modes='end_pose' needs the demonstrations (demos=...)")
+        modes = fit_modes(list(demos), hp)
+        if modes is not None:
+            return modes
     tau = float(data.T[-1])
     kw = dict(n_basis=hp.n_basis, tau=tau)
     if method == "ProMP":
@@ -319,13 +388,18 @@ def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: Metho
         return PlanPolicy(Y, q, hp.settle_s, info={"demo": i})
     if is_demos:
         data = training_set(list(model_or_demos), align=hp.align)
-        model = fit_model(method, data, hp)
+        model = fit_model(method, data, hp, demos=list(model_or_demos))
     else:
         model = model_or_demos
         if data is None:
             raise ValueError("a fitted model needs its TrainingSet (data=...) for the time grid")
     if method == "FA-ProDMP":
-        return ReplanPolicy(make_replanner(model, data.T, hp), data.quat, hp.settle_s,
+        if isinstance(model, ModeSet):
+            rp = mp.ModeSwitchingReplanner([make_replanner(m, d.T, hp) for m, d in zip(model.models, model.data)],
+                                           weights=model.weights, contact_n=CONTACT_LANDMARK_N)
+        else:
+            rp = make_replanner(model, data.T, hp)
+        return ReplanPolicy(rp, data.quat, hp.settle_s,
                             measured_position=hp.event_position == "measured",
                             phase_stop_n=hp.phase_stop_n)
     if hp.baseline_execution == "mean":

@@ -267,7 +267,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
     for m in methods:
         tm = time.perf_counter()
         rng = method_rngs[M.METHODS.index(m)]
-        model = M.fit_model(m, data, hp) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
+        model = M.fit_model(m, data, hp, demos=demos) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
         rows, traces = [], []
         run_open = OpenLoopMemo(run_fn) if reuse_open_loop else run_fn
         for _ in range(n_exec):

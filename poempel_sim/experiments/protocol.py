@@ -177,7 +177,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
     data = M.training_set(demos, align=hp.align)
     for m in methods:
         rng = method_rngs[M.METHODS.index(m)]
-        model = M.fit_model(m, data, hp) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
+        model = M.fit_model(m, data, hp, demos=demos) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
         rows, traces = [], []
         run_open = OpenLoopMemo(run_fn) if reuse_open_loop else run_fn
         for test_cfg in des.test:

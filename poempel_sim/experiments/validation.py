@@ -41,9 +41,9 @@ from .metrics import run_execution
 from .operator import OperatorParams, collect_demonstrations
 
 VALIDATION_SEEDS = (1000, 1001, 1006, 1007)
-#: The candidate the rule chose (hyper.py's table, sixth validation): HYPER carries exactly these
+#: The candidate the rule chose (hyper.py's table, eighth validation): HYPER carries exactly these
 #: values (with :data:`_DEFAULTS` for the fields the candidate does not name).
-CHOSEN = "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N"
+CHOSEN = "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose"
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
 #: Every candidate names every field it varies (``accumulate`` and ``align`` included), so that a
 #: candidate means the same setting whatever ``HYPER`` holds.
@@ -78,10 +78,13 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
                   event_position="measured", position_noise_m2=4e-6, phase_stop_n=2.0),
               "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N": dict(
                   delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
-                  event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0)}
+                  event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0),
+              "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose":
+                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                       event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose")}
 #: Fields every candidate that does not name them takes (the paper's single-sample event).
 _DEFAULTS = dict(window_s=0.0, window_points=1, event_position="none", position_noise_m2=1e-6,
-                 phase_stop_n=0.0)
+                 phase_stop_n=0.0, modes="one")
 
 
 def _demos(experiment: str, seed: int, run_fn, target_fn):
@@ -112,7 +115,7 @@ def validate(run_fn, target_fn, n_exec: int = 3, seed: int = 0, candidates=CANDI
         hp = dataclasses.replace(HYPER, **(_DEFAULTS | kw))
         for name, demos, cfg, run in cs:
             data = M.training_set(demos, align=hp.align)
-            model = M.fit_model("FA-ProDMP", data, hp)
+            model = M.fit_model("FA-ProDMP", data, hp, demos=demos)
             ok = 0
             for i in range(n_exec):
                 pol = M.make_policy("FA-ProDMP", model, np.random.default_rng(5000 + i), hp, data=data)
