@@ -242,7 +242,7 @@ class ReplanPolicy:
     def __call__(self, obs):
         rp = self.replanner
         t = obs.t_s if self.phase_stop_n == 0.0 else self.t_plan_s
-        T_end = float(rp.T[-1])
+        T_end = self.T_end
         if t > T_end:  # plan over: hold its end (no replanning past it)
             if self.phase_stop_n == 0.0:
                 self.t_stop = T_end + self.settle_s
