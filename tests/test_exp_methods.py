@@ -324,3 +324,24 @@ def test_one_mode_is_the_one_gaussian(demos):
         M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="end_pose"))
     with pytest.raises(ValueError, match="modes must be one of"):
         M.fit_model("FA-ProDMP", data, dataclasses.replace(HYPER, modes="gmm"), demos=demos)
+
+
+def test_toy_episodes_of_experiment_3_start_in_front_of_a_socket_not_against_its_face():
+    """Seen from ``TOY_HOME_M`` the horizontal sockets' face planes lie behind the start, and the
+    toy's face is an infinite wall: the episodes start ``TOY_PRE_INSERTION_M`` in front of the
+    start socket's entry (or their own, without ``start_from``), touching nothing, so the measured
+    force is the sensor's noise alone."""
+    from poempel_sim.experiments.geometry import TOY_PRE_INSERTION_M, TOY_QUAT, toy_pre_insertion_m
+    des = protocol.design("position", "3A0077")
+    sigma = toy1d.ToyParams().sensor_noise_n
+
+    def hold(obs):  # command the plug where it is, for 20 ms
+        return obs.ee_pos_m, np.array(TOY_QUAT), obs.step >= 20
+
+    for cfg in des.test:
+        tg = toy_socket_target(cfg)
+        for start, expected in ((des.start, toy_pre_insertion_m(des.start)), (None, toy_pre_insertion_m(cfg))):
+            ep = toy1d.run_episode(cfg, hold, 0, duration_s=0.1, start_from=start)
+            np.testing.assert_allclose(ep.actual_pos_m[0], expected, atol=1e-12)
+            assert float((expected - tg.entry_m) @ tg.axis) <= -TOY_PRE_INSERTION_M + 1e-12
+            assert np.abs(ep.wrench_n[:, :3]).max() < 5 * sigma

@@ -29,6 +29,10 @@ TOY_GRID_CENTRE_M = (0.488, -0.012, 0.090)
 TOY_HOME_M = (0.46, -0.03, 0.19)
 #: The orientation every toy episode keeps (w, x, y, z): tool pointing down.
 TOY_QUAT = (0.0, 1.0, 0.0, 0.0)
+#: How far in front of its socket's entry, along the axis, a toy episode starts when ``TOY_HOME_M``
+#: would lie beyond the socket's face plane (or ``start_from`` names a socket), m: as far as
+#: ``TOY_HOME_M`` lies above a vertical socket.
+TOY_PRE_INSERTION_M = 0.1
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,12 @@ def toy_socket_target(cfg: Config | str) -> SocketTarget:
     entry = np.array([cx + TOY_GRID_PITCH_M * (cfg.grid_x - 7), cy + TOY_GRID_PITCH_M * (cfg.grid_y - 7), cz])
     depths = tuple(d * 1e-3 for d in cfg.groove_depths_mm)
     return SocketTarget(entry, socket_axis(cfg), depths, cfg.target_groove, np.array(TOY_QUAT))
+
+
+def toy_pre_insertion_m(cfg: Config | str) -> np.ndarray:
+    """Start position in front of a configuration's toy socket: ``entry - TOY_PRE_INSERTION_M * axis``, m."""
+    t = toy_socket_target(cfg)
+    return np.asarray(t.entry_m, float) - TOY_PRE_INSERTION_M * np.asarray(t.axis, float)
 
 
 def _mat2quat(R: np.ndarray) -> np.ndarray:

@@ -49,7 +49,7 @@ from poempel_cad.config import Config, decode
 from poempel_cad.stiffness import insertion_force_n
 from poempel_sim.episode_types import ClickEvent, EpisodeResult, Observation
 
-from .geometry import TOY_HOME_M, SocketTarget, toy_socket_target
+from .geometry import TOY_HOME_M, TOY_PRE_INSERTION_M, SocketTarget, toy_pre_insertion_m, toy_socket_target
 
 CONTROL_DT_S = 1e-3
 
@@ -123,13 +123,20 @@ def run_episode(config: str | Config, policy, seed: int, *, duration_s: float = 
     target : SocketTarget, optional
         Socket geometry; default :func:`toy_socket_target`.
     home_m : sequence of 3 floats, m
-        Start position.
+        Start position. Where it lies on or beyond the socket's face plane (a horizontal socket
+        seen from ``TOY_HOME_M``), the episode starts in front of the entry instead
+        (:func:`toy_pre_insertion_m`): the face is an infinite wall here, and a plug behind it
+        would start against kilonewtons.
     start_from : str, optional
-        Accepted for signature compatibility with the MuJoCo runner; ignored (every toy setup starts
-        at ``home_m`` already).
+        Start in front of that configuration's socket (:func:`toy_pre_insertion_m`), as the scene
+        runner starts at its pre-insertion pose, so that the setups of one experiment share a start.
     """
     cfg = decode(config) if isinstance(config, str) else config
     tgt = target if target is not None else toy_socket_target(cfg)
+    if start_from is not None:
+        home_m = toy_pre_insertion_m(start_from)
+    elif float((np.asarray(home_m, float) - np.asarray(tgt.entry_m, float)) @ np.asarray(tgt.axis, float)) >= 0.0:
+        home_m = np.asarray(tgt.entry_m, float) - TOY_PRE_INSERTION_M * np.asarray(tgt.axis, float)
     rng = np.random.default_rng(seed)
     p = params
     m, K = p.mass_kg, p.k_imp_n_per_m
