@@ -109,10 +109,19 @@ def test_cli_help():
 
 def test_experiments_cli_says_in_one_line_when_demonstrations_fail(tmp_path):
     """The 1-D model cannot teach Table I's firm plug (level F jumps past the target groove there):
-    the command stops with one line naming the setup, not a traceback, and writes no table."""
+    the command stops with one line naming the setup, not a traceback, and writes no table. The
+    replay row ran before the failure; its files are not published beside an earlier run's."""
+    earlier = {"table1.md": "earlier table\n", "replay_executions.json": "{}\n",
+               "demos/replay/3A0077_1.csv": "t\n", "notes.txt": "the user's\n"}
+    for name, text in earlier.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
     r = CliRunner().invoke(main, ["experiments", "--model", "toy1d", "--out", str(tmp_path), "--executions", "1",
                                   "--demos", "2", "--quiet"])
     assert r.exit_code == 1, r.output
     line = r.output.strip()
     assert "\n" not in line and "FA0077" in line and "--model mujoco" in line
-    assert not (tmp_path / "table1.md").exists()
+    now = {str(p.relative_to(tmp_path)): p.read_text() for p in tmp_path.rglob("*") if p.is_file()}
+    assert now == earlier
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demos", "notes.txt", "replay_executions.json",
+                                                          "table1.md"]

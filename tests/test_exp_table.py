@@ -5,7 +5,9 @@ import numpy as np
 
 from poempel_sim.experiments import toy1d
 from poempel_sim.experiments.metrics import cell
-from poempel_sim.experiments.table import write_table1
+import pytest
+
+from poempel_sim.experiments.table import staged_directory, write_table1
 
 
 def test_table_layout_and_placeholder(tmp_path):
@@ -77,3 +79,33 @@ def test_a_diverged_execution_is_a_recorded_failure():
     assert s["position_error_cm_mean"] == good.position_error_cm
     assert s["peak_force_n_max"] == good.peak_force_n
     assert cell(summarize([bad.to_dict()] * 7)) == "diverged ✗0/7"
+
+
+def _files(root):
+    return {str(p.relative_to(root)): p.read_text() for p in root.rglob("*") if p.is_file()}
+
+
+def test_a_staged_run_is_published_whole_and_replaces_its_subfolders(tmp_path):
+    (tmp_path / "demos" / "force").mkdir(parents=True)
+    (tmp_path / "demos" / "force" / "FA0077_7.csv").write_text("other seed\n")
+    (tmp_path / "table1.md").write_text("earlier\n")
+    (tmp_path / "notes.txt").write_text("the user's\n")
+    with staged_directory(tmp_path) as stage:
+        (stage / "table1.md").write_text("new\n")
+        (stage / "demos" / "force").mkdir(parents=True)
+        (stage / "demos" / "force" / "FA0077_3.csv").write_text("this seed\n")
+        assert _files(tmp_path)["table1.md"] == "earlier\n"  # nothing is visible before the end
+    assert _files(tmp_path) == {"table1.md": "new\n", "notes.txt": "the user's\n",
+                                "demos/force/FA0077_3.csv": "this seed\n"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demos", "notes.txt", "table1.md"]
+
+
+def test_a_failed_staged_run_leaves_the_earlier_files(tmp_path):
+    (tmp_path / "table1.md").write_text("earlier\n")
+    with pytest.raises(KeyboardInterrupt):
+        with staged_directory(tmp_path) as stage:
+            (stage / "table1.md").write_text("half\n")
+            (stage / "fig.png").write_bytes(b"\x89PNG")
+            raise KeyboardInterrupt
+    assert _files(tmp_path) == {"table1.md": "earlier\n"}
+    assert [p.name for p in tmp_path.iterdir()] == ["table1.md"]

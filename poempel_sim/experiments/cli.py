@@ -11,16 +11,27 @@ from poempel_sim.progress import Progress
 
 def _experiments_impl(config: str, out: str, model: str, seed: int, n_exec: int, n_demos: int,
                       quiet: bool) -> dict:
-    from . import figures, protocol
+    """Table I and its figures into ``out``, published only once every experiment has run."""
+    from . import protocol
     from .backends import resolve
+    from .table import staged_directory
+
+    be = resolve(model)
+    base = protocol.decode(config).code  # one-line ValueError on a bad configuration
+    with staged_directory(out) as stage:
+        paths = _run_and_write(base, be, stage, seed, n_exec, n_demos, quiet)
+    return {k: None if p is None else Path(out) / Path(p).relative_to(stage) for k, p in paths.items()}
+
+
+def _run_and_write(base: str, be, out_dir: Path, seed: int, n_exec: int, n_demos: int,
+                   quiet: bool) -> dict:
+    """Run every experiment of Table I on backend ``be`` and write the results into ``out_dir``."""
+    from . import figures, protocol
     from .hyper import HYPER
     from .metrics import summarize
     from .operator import write_demonstrations
     from .table import atomic_write_json, write_table1
 
-    be = resolve(model)
-    base = protocol.decode(config).code  # one-line ValueError on a bad configuration
-    out_dir = Path(out)
     summaries, runs = {}, {}
     # The power-plug row needs the MuJoCo scene; the 1-D model has no power plug.
     todo = ("replay", "force", "position") + (("power_plug",) if be.name == "mujoco" else ())

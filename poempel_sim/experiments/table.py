@@ -9,6 +9,9 @@ import csv
 import io
 import json
 import os
+import shutil
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from poempel_cad.export import write_bytes_atomic
@@ -25,6 +28,38 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 def atomic_write_json(path: str | os.PathLike, obj) -> Path:
     return atomic_write_text(path, json.dumps(obj, indent=1, sort_keys=True, default=float) + "\n")
+
+
+@contextmanager
+def staged_directory(out_dir: str | os.PathLike):
+    """Collect a run's files in a hidden staging folder inside ``out_dir`` and publish them together.
+
+    Yields the staging folder. When the block completes, each staged file replaces its namesake in
+    ``out_dir`` (``os.replace``), and each staged sub-folder replaces its namesake whole, so files
+    of an earlier run (demonstrations of another seed) do not linger among the new ones. Other files
+    in ``out_dir`` are left alone. When the block raises, the staging folder is removed and
+    ``out_dir`` keeps the earlier run's complete set: a failed or interrupted run never leaves a
+    table beside figures or demonstrations of another run.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    try:
+        yield stage
+        for item in sorted(stage.iterdir()):
+            dest = out / item.name
+            if item.is_dir():
+                old = None
+                if dest.exists():
+                    old = Path(tempfile.mkdtemp(prefix=".replaced-", dir=out))
+                    os.replace(dest, old / item.name)
+                os.replace(item, dest)
+                if old is not None:
+                    shutil.rmtree(old)
+            else:
+                os.replace(item, dest)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def table_rows(summaries: dict, experiments=EXPERIMENTS, methods=METHODS, notes: dict | None = None) -> list:
