@@ -8,8 +8,8 @@ from .modes import ModeSwitch, ModeSwitchingReplanner, split_modes
 from .io import load_demo_csv, load_demos, load_model, resample, save_model
 from .prodmp import ProDMP
 from .promp import ProMP
-from .replan import ForceEventReplanner, ReplanEvent, basis_bandwidth_hz, phase_stop_rate
+from .replan import ForceEventReplanner, ReplanEvent, basis_bandwidth_hz, phase_stop_rate, push_shortfall
 
 __all__ = ["DMP", "ProMP", "ProDMP", "FAProDMP", "ForceEventReplanner", "ReplanEvent", "basis_bandwidth_hz",
-           "phase_stop_rate", "ModeSwitchingReplanner", "ModeSwitch", "split_modes", "load_demos", "load_demo_csv", "resample", "save_model", "load_model",
+           "phase_stop_rate", "push_shortfall", "ModeSwitchingReplanner", "ModeSwitch", "split_modes", "load_demos", "load_demo_csv", "resample", "save_model", "load_model",
            "DEFAULT_FORCE_NOISE_N2", "DEFAULT_POSITION_NOISE_M2"]

@@ -424,7 +424,8 @@ class ForceEventReplanner:
                        t0_=float(s0 * m.tau + m.delay), y0_=y0.copy(), yd0_=yd0.copy())
 
 
-def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float) -> float:
+def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float, shortfall_m: float = 0.0,
+                    shortfall_scale_m: float = 0.0) -> float:
     """How fast a plan's clock should run, as a fraction of real time, so that it does not let go early.
 
     Phase stopping (Ijspeert et al. 2013, "Dynamical movement primitives: learning attractor models
@@ -436,9 +437,13 @@ def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float) -> float:
       force is the one the robot exerts, so the plan is backing off), and
     * the measured force exceeds the expected one, ``e = |f_measured| - |f_expected| > 0``.
 
-    Then the rate is ``1 / (1 + (e / scale_n)**2)``, half speed at ``e = scale_n``; otherwise 1.
-    A time-indexed plan learned from demonstrations backs off where the demonstrated parts gave
-    way; a stiffer part has not given way yet, and the plan holds its push until it does.
+    Then the rate is ``1 / (1 + (e / scale_n)**2 * (1 + (d / shortfall_scale_m)**2))``, half speed
+    at ``e = scale_n`` when the plug is where the plan ends; otherwise 1. ``d`` is ``shortfall_m``
+    (:func:`push_shortfall`), how far the part still is from the plan's end along the push: the
+    same excess holds the push harder while the part has not arrived where the demonstrated parts
+    did. With ``shortfall_scale_m = 0`` the shortfall is not used. A time-indexed plan learned from
+    demonstrations backs off where the demonstrated parts gave way; a stiffer part has not given
+    way yet, and the plan holds its push until it does.
 
     Parameters
     ----------
@@ -448,6 +453,10 @@ def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float) -> float:
         Measured (low-passed) and expected force now, in the frame of ``velocity``.
     scale_n : float, N
         Excess force that halves the clock's speed.
+    shortfall_m : float, m
+        Distance still to go to the plan's end along the push (negative or 0: arrived).
+    shortfall_scale_m : float, m
+        Shortfall that doubles the excess's effect (0: shortfall not used).
     """
     if float(np.dot(velocity, f_measured)) >= 0.0:
         return 1.0
@@ -455,7 +464,29 @@ def phase_stop_rate(velocity, f_measured, f_expected, scale_n: float) -> float:
     if excess <= 0.0:
         return 1.0
     e = excess / scale_n
-    return 1.0 / (1.0 + e * e)
+    q = e * e
+    if shortfall_scale_m > 0.0 and shortfall_m > 0.0:
+        q *= 1.0 + (shortfall_m / shortfall_scale_m) ** 2
+    return 1.0 / (1.0 + q)
+
+
+def push_shortfall(end_position, position, f_measured) -> float:
+    """How far ``position`` lies behind ``end_position`` along the measured force's direction, m.
+
+    The force is the one the robot exerts, so its direction is the push. Positive: the part has
+    not yet reached the plan's end; 0 without a force.
+
+    Parameters
+    ----------
+    end_position, position : ndarray, shape (n_pos,), m
+        The plan's final position and the measured position of the pushed part.
+    f_measured : ndarray, shape (n_pos,), N
+    """
+    f = np.asarray(f_measured, float)
+    norm = math.sqrt(float(np.dot(f, f)))
+    if norm == 0.0:
+        return 0.0
+    return float(np.dot(np.asarray(end_position, float) - np.asarray(position, float), f)) / norm
 
 
 def basis_bandwidth_hz(model) -> float:

@@ -265,6 +265,27 @@ def test_without_phase_stopping_the_plan_runs_on_real_time():
 def test_phase_stop_must_not_be_negative():
     with pytest.raises(ValueError, match="phase_stop_n"):
         M.ReplanPolicy(_PlanProbe(0.2, 0.1, 5.0), np.array([1.0, 0, 0, 0]), 0.05, phase_stop_n=-1.0)
+    with pytest.raises(ValueError, match="phase_stop_m"):
+        M.ReplanPolicy(_PlanProbe(0.2, 0.1, 5.0), np.array([1.0, 0, 0, 0]), 0.05, phase_stop_n=2.0,
+                       phase_stop_m=-1e-3)
+
+
+def test_a_part_short_of_the_plan_end_slows_the_clock_more():
+    """The measured part stays d behind the probe's plan end, pushed along +x. With an excess of one
+    force scale and d of one length scale the clock runs at 1 / (1 + 1 * (1 + 1)) = 1/3 while the
+    plan backs off; with the part at the plan's end, at 1/2."""
+    scale, f_hat = 2.0, 5.0
+    for d, rate in ((0.002, 1.0 / 3.0), (0.0, 0.5)):
+        probe = _PlanProbe(0.2, 0.1, f_hat)
+        pol = M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), 0.05, phase_stop_n=scale, phase_stop_m=0.002)
+        for k in range(1000):
+            obs = SimpleNamespace(t_s=k * M.DT_S, step=k, wrench_n=np.array([f_hat + scale, 0, 0, 0, 0, 0]),
+                                  ee_pos_m=probe.positions[-1] - [d, 0.0, 0.0])
+            if pol(obs)[2]:
+                break
+        seen = np.array(probe.seen)
+        back = seen[:-1] > 0.1 + M.DT_S
+        np.testing.assert_allclose(np.diff(seen)[back], rate * M.DT_S, rtol=1e-9)
 
 
 def test_events_are_reported_at_episode_time_when_the_clock_slows():

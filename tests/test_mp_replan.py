@@ -252,3 +252,35 @@ def test_event_on_force_and_measured_position_equals_joint_conditioning(model):
 def test_phase_stop_rate_is_ijspeerts_factor_while_backing_off(v, f, f_hat, expected):
     from faprodmp import phase_stop_rate
     assert phase_stop_rate(np.array(v), np.array(f), np.array(f_hat), 2.0) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("shortfall, scale, expected", [
+    (0.002, 0.002, 1.0 / 3.0),   # excess = scale, shortfall = its scale: 1 / (1 + 1 * (1 + 1))
+    (0.004, 0.002, 1.0 / 6.0),   # twice the scale: 1 / (1 + 1 * (1 + 4))
+    (-0.001, 0.002, 0.5),        # ahead of the plan's end: the excess alone
+    (0.004, 0.0, 0.5),           # no scale: the shortfall is not used
+])
+def test_a_shortfall_strengthens_the_phase_stop(shortfall, scale, expected):
+    from faprodmp import phase_stop_rate
+    v, f, f_hat = np.array([0.0, 0.0, -0.01]), np.array([0.0, 0.0, 7.0]), np.array([0.0, 0.0, 5.0])
+    assert phase_stop_rate(v, f, f_hat, 2.0, shortfall, scale) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_shortfall_without_excess_or_while_pushing_keeps_real_time():
+    from faprodmp import phase_stop_rate
+    back, push = np.array([0.0, 0.0, -0.01]), np.array([0.0, 0.0, 0.01])
+    f_hat = np.array([0.0, 0.0, 5.0])
+    assert phase_stop_rate(back, np.array([0.0, 0.0, 4.0]), f_hat, 2.0, 0.01, 0.002) == 1.0
+    assert phase_stop_rate(push, np.array([0.0, 0.0, 9.0]), f_hat, 2.0, 0.01, 0.002) == 1.0
+
+
+def test_push_shortfall_is_the_distance_to_the_end_along_the_push():
+    from faprodmp import push_shortfall
+    end = np.array([0.10, 0.20, -0.010])
+    # pushing down (-z) with 12 N and a lateral 5 N: the push direction is (5, 0, -12) / 13
+    f = np.array([5.0, 0.0, -12.0])
+    pos = np.array([0.10, 0.20, -0.007])
+    assert push_shortfall(end, pos, f) == pytest.approx((0.0 * 5 + 0.003 * 12) / 13.0, rel=1e-12)
+    assert push_shortfall(end, end + [0.0, 0.0, -0.001], [0.0, 0.0, -3.0]) == pytest.approx(-0.001, rel=1e-12)
+    assert push_shortfall(end, end + [0.004, 0.0, 0.0], [0.0, 0.0, -3.0]) == pytest.approx(0.0, abs=1e-15)
+    assert push_shortfall(end, pos, np.zeros(3)) == 0.0

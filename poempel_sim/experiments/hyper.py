@@ -73,6 +73,26 @@ Nothing here is tuned per variant, and no test execution was used to choose a va
   + modes of the end pose           35/35                   26/28 / 56/56 / 28/28 -> 110 (chosen)
   ================================  ======================  ========================================
 
+* **Not chosen: the shortfall in the phase stop** (``phase_stop_m``, ninth validation, session
+  10). The excess force slows the clock ``1 + (d / phase_stop_m)**2`` times as much while the
+  measured plug lies ``d`` short of the plan's end along the push
+  (:func:`faprodmp.push_shortfall`). On diagnosis seeds 1002-1005 and 1008-1013 (experiment 2,
+  where every failure ends 0.6-1.0 mm short with the plan backing off) it seated 67/70 with 2 mm
+  and with 1 mm, against 63/70; experiment 3 (12 seeds, 3 executions per socket) and row 4 (6
+  seeds, 3 executions) were unchanged, 69/72 and 18/18. Held out, it lost one execution:
+
+  ================================  ======================  ========================================
+  candidate                         demonstration setups    held-out seeds 1000/1001/1006/1007:
+                                    (5 cases × 7 runs)      exp. 2 / exp. 3 / row 4
+  ================================  ======================  ========================================
+  the eighth validation's choice    35/35                   26/28 / 56/56 / 28/28 -> 110 (kept)
+  + shortfall, 2 mm                 35/35                   25/28 / 56/56 / 28/28 -> 109
+  + shortfall, 1 mm                 35/35                   25/28 / 56/56 / 28/28 -> 109
+  ================================  ======================  ========================================
+
+  The first row ran again with the new code and gave the eighth validation's numbers exactly
+  (its code path is unchanged bit for bit).
+
   Fifth validation (session 6, after session 5's fix of the controller's null-space projector
   changed every episode; force only):
 
@@ -202,6 +222,10 @@ class MethodHyperParams:
     of real time while the plan backs off against a measured force that exceeds the expected one
     by ``e``. 0: the plan runs on real time, as in the paper. 5 N (= δ) was chosen by the seventh
     validation (module docstring)."""
+    phase_stop_m: float = 0.0
+    """Length scale of the plug's shortfall in that phase stopping, m: the excess slows the clock
+    ``1 + (d / phase_stop_m)**2`` times as much while the measured position is ``d`` short of the
+    plan's end along the push (:func:`faprodmp.push_shortfall`). 0: the shortfall is not used."""
     modes: str = "end_pose"
     """What FA-ProDMP learns its distribution over: ``"one"`` -- one Gaussian over every
     demonstration's weights, as in the paper; ``"end_pose"`` -- one per mode of the

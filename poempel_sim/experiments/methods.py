@@ -198,9 +198,12 @@ class ReplanPolicy:
     period advances it by ``dt`` times :func:`faprodmp.phase_stop_rate` of the plan's velocity,
     the low-passed measured force and the plan's expected force there, with ``phase_stop_n`` as the
     force scale. So the plan holds its push while it would back off from a part that resists more
-    than expected. The replanner, with its events, refractory time and blending, sees only that
-    clock. Once the clock has passed the plan's end, the end is held for ``settle_s`` of real time.
-    With 0 the clock is real time, as in the paper.
+    than expected. With ``phase_stop_m`` > 0 the same excess slows the clock more while the
+    measured position is short of the plan's end along the push (:func:`faprodmp.push_shortfall`),
+    with ``phase_stop_m`` as the length scale: the plan holds its push until the plug has arrived
+    where the demonstrated plugs did. The replanner, with its events, refractory time and blending,
+    sees only that clock. Once the clock has passed the plan's end, the end is held for
+    ``settle_s`` of real time. With ``phase_stop_n`` 0 the clock is real time, as in the paper.
 
     Attributes
     ----------
@@ -213,12 +216,15 @@ class ReplanPolicy:
     """
 
     def __init__(self, replanner, quat: np.ndarray, settle_s: float, dt_s: float = DT_S,
-                 measured_position: bool = False, phase_stop_n: float = 0.0):
+                 measured_position: bool = False, phase_stop_n: float = 0.0, phase_stop_m: float = 0.0):
         if not phase_stop_n >= 0.0:
             raise ValueError(f"phase_stop_n must be >= 0 N, got {phase_stop_n}")
+        if not phase_stop_m >= 0.0:
+            raise ValueError(f"phase_stop_m must be >= 0 m, got {phase_stop_m}")
         self.replanner = replanner
         self.measured_position = bool(measured_position)
         self.phase_stop_n = float(phase_stop_n)
+        self.phase_stop_m = float(phase_stop_m)
         self.quat = np.asarray(quat, float)
         self.dt_s, self.settle_s = float(dt_s), float(settle_s)
         self.t_stop = float(replanner.T[-1]) + settle_s
@@ -252,8 +258,10 @@ class ReplanPolicy:
             self.event_times_s.append(float(obs.t_s))
         if self.phase_stop_n > 0.0:
             k = rp.index(t)  # the plan as this step left it (an event may have replanned it)
+            short = (mp.push_shortfall(rp.positions[-1], obs.ee_pos_m, rp.force_seen)
+                     if self.phase_stop_m > 0.0 else 0.0)
             self.t_plan_s += self.dt_s * mp.phase_stop_rate(rp.velocities[k], rp.force_seen, rp.forces[k],
-                                                            self.phase_stop_n)
+                                                            self.phase_stop_n, short, self.phase_stop_m)
             if self.t_plan_s > T_end:  # the settle time counts from the plan's end on real time
                 self.t_stop = obs.t_s + self.dt_s + self.settle_s
         return pos, self.quat, False
@@ -401,7 +409,7 @@ def make_policy(method: str, model_or_demos, rng: np.random.Generator, hp: Metho
             rp = make_replanner(model, data.T, hp)
         return ReplanPolicy(rp, data.quat, hp.settle_s,
                             measured_position=hp.event_position == "measured",
-                            phase_stop_n=hp.phase_stop_n)
+                            phase_stop_n=hp.phase_stop_n, phase_stop_m=hp.phase_stop_m)
     if hp.baseline_execution == "mean":
         Y = np.asarray(model.mean(data.T), float)[:, :3]
     elif hp.baseline_execution == "sample":

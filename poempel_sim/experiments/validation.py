@@ -81,10 +81,20 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
                   event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0),
               "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose":
                   dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
-                       event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose")}
+                       event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose"),
+              "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose, "
+              "shortfall 2 mm":
+                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                       event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose",
+                       phase_stop_m=0.002),
+              "δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose, "
+              "shortfall 1 mm":
+                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
+                       event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose",
+                       phase_stop_m=0.001)}
 #: Fields every candidate that does not name them takes (the paper's single-sample event).
 _DEFAULTS = dict(window_s=0.0, window_points=1, event_position="none", position_noise_m2=1e-6,
-                 phase_stop_n=0.0, modes="one")
+                 phase_stop_n=0.0, modes="one", phase_stop_m=0.0)
 
 
 def _demos(experiment: str, seed: int, run_fn, target_fn):
