@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -96,6 +97,31 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def replace_tree(src: str | os.PathLike, dest: str | os.PathLike) -> Path:
+    """Move the folder or file ``src`` to ``dest``, replacing whatever is there, by renames only.
+
+    A file replaces a file in one ``os.replace``. Otherwise an existing ``dest`` is first moved
+    aside into a hidden folder beside it, and deleted once ``src`` is in place (or put back if that
+    fails), so ``dest`` holds the old tree or the complete new one, never a mixture. ``src`` must be
+    on the same file system (a temporary folder beside ``dest``).
+    """
+    src, dest = Path(src), Path(dest)
+    if not dest.exists() or (src.is_file() and dest.is_file()):
+        os.replace(src, dest)
+        return dest
+    old = Path(tempfile.mkdtemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".old"))
+    try:
+        os.replace(dest, old / dest.name)
+        try:
+            os.replace(src, dest)
+        except BaseException:
+            os.replace(old / dest.name, dest)
+            raise
+    finally:
+        shutil.rmtree(old, ignore_errors=True)
+    return dest
 
 
 def savefig_atomic(fig, path: str | os.PathLike, **kwargs) -> Path:

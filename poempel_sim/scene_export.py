@@ -40,6 +40,7 @@ import mujoco
 import numpy as np
 
 from poempel_cad.config import Config
+from poempel_cad.export import replace_tree
 
 from . import exact_pieces as ep
 from . import scene as S
@@ -220,13 +221,7 @@ def export_scene(config: str | Config, out_dir: str | os.PathLike = "scenes", de
                     "files": _file_hashes(tmp)}
         (tmp / MANIFEST_FILE).write_text(json.dumps(manifest, indent=1, sort_keys=True))
         os.chmod(tmp, 0o755)
-        if target.exists():
-            old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.", suffix=".old"))
-            os.replace(target, old / target.name)
-            os.replace(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, target)
+        replace_tree(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

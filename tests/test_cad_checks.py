@@ -215,3 +215,38 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="halfway"):
         export.write_bytes_atomic(tmp_path / "new.stl", b"x" * 1000)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["part.stl"]
+
+
+def _tree(root):
+    return {str(p.relative_to(root)): p.read_text() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_replace_tree_swaps_a_folder_and_puts_the_old_one_back_when_the_swap_fails(tmp_path, monkeypatch):
+    dest, new = tmp_path / "scene", tmp_path / ".scene.tmp"
+    for root, files in ((dest, {"scene.xml": "old", "assets/a.stl": "old a", "assets/gone.stl": "x"}),
+                        (new, {"scene.xml": "new", "assets/a.stl": "new a"})):
+        for name, text in files.items():
+            (root / name).parent.mkdir(parents=True, exist_ok=True)
+            (root / name).write_text(text)
+    real = os.replace
+    calls = []
+
+    def second_fails(a, b):
+        calls.append(b)
+        if len(calls) == 2:
+            raise OSError("interrupted (simulated)")
+        real(a, b)
+
+    monkeypatch.setattr(os, "replace", second_fails)
+    with pytest.raises(OSError, match="simulated"):
+        export.replace_tree(new, dest)
+    monkeypatch.undo()
+    assert _tree(dest) == {"scene.xml": "old", "assets/a.stl": "old a", "assets/gone.stl": "x"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".scene.tmp", "scene"]
+    export.replace_tree(new, dest)
+    assert _tree(dest) == {"scene.xml": "new", "assets/a.stl": "new a"}
+    assert [p.name for p in tmp_path.iterdir()] == ["scene"]
+    (tmp_path / "f.new").write_text("file")
+    (tmp_path / "f").write_text("old file")
+    export.replace_tree(tmp_path / "f.new", tmp_path / "f")
+    assert (tmp_path / "f").read_text() == "file" and sorted(p.name for p in tmp_path.iterdir()) == ["f", "scene"]

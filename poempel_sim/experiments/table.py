@@ -14,7 +14,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from poempel_cad.export import write_bytes_atomic
+from poempel_cad.export import replace_tree, write_bytes_atomic
 
 from .methods import METHODS
 from .metrics import cell
@@ -47,17 +47,7 @@ def staged_directory(out_dir: str | os.PathLike):
     try:
         yield stage
         for item in sorted(stage.iterdir()):
-            dest = out / item.name
-            if item.is_dir():
-                old = None
-                if dest.exists():
-                    old = Path(tempfile.mkdtemp(prefix=".replaced-", dir=out))
-                    os.replace(dest, old / item.name)
-                os.replace(item, dest)
-                if old is not None:
-                    shutil.rmtree(old)
-            else:
-                os.replace(item, dest)
+            replace_tree(item, out / item.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
