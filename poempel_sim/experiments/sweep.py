@@ -63,12 +63,12 @@ GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
 CODE_VERSION = 7
-#: How long ``--scheduler`` waits to reach the Dask scheduler, s (Dask's own default is 30 s; a
-#: scheduler on the local network answers within milliseconds, so a wrong address fails fast).
-SCHEDULER_CONNECT_S = 10.0
 """Bump when a change of the experiment code changes results (part of the cache key). 6: a
 diverged demonstration is a discarded attempt, so tasks that used to end on one now run. 7: the
 controller's null-space projector (damping 1e-3)."""
+#: How long ``--scheduler`` waits to reach the Dask scheduler, s (Dask's own default is 30 s; a
+#: scheduler on the local network answers within milliseconds, so a wrong address fails fast).
+SCHEDULER_CONNECT_S = 10.0
 
 
 def family_of(variant: str) -> str:
