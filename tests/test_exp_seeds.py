@@ -86,7 +86,7 @@ def test_each_seed_is_the_table_of_that_seed_alone_and_the_summary_reads_them(tm
     assert "Table I at 2 seeds (3, 1)" in r.output
 
 
-def test_a_rerun_reads_the_seeds_an_earlier_run_finished_and_runs_the_rest(tmp_path):
+def test_a_rerun_reads_the_seeds_an_earlier_run_finished_and_runs_the_rest(tmp_path, monkeypatch):
     def run(n_exec=1):
         texts = []
         S.run_seeds("360077", tmp_path, "toy1d", [0, 1], n_exec=n_exec, n_demos=2, rows="replay", workers=1,
@@ -104,6 +104,10 @@ def test_a_rerun_reads_the_seeds_an_earlier_run_finished_and_runs_the_rest(tmp_p
     # other settings: every seed runs again
     assert run(n_exec=2) == ["seed 0", "seed 1"]
     assert json.loads(table.read_text())["meta"]["n_exec"] == 2
+    # other code (an edit that changes what the experiments compute): every seed runs again
+    real = S.code_version(S.TABLE_MODULES)
+    monkeypatch.setattr(S, "code_version", lambda names: {**real, "sources": "0" * 16})
+    assert run(n_exec=2) == ["seed 0", "seed 1"]
 
 
 @pytest.mark.parametrize("args, message", [

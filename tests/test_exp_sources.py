@@ -102,3 +102,57 @@ def test_the_same_sources_in_another_folder_give_the_same_version(tmp_path, isol
     del sys.modules[helper]
     sys.path.remove(str(tmp_path / "a"))
     assert load(f"mine={tmp_path / 'b' / 'mine.py'}:train").version == first
+
+
+# --- POEMPEL's own code: the version of the sweep's cache and of the seeds' stamps -----------------
+
+def test_code_text_ignores_docstrings_comments_and_layout_but_not_code(tmp_path):
+    a, b, c = tmp_path / "a.py", tmp_path / "b.py", tmp_path / "c.py"
+    a.write_text('"""Module."""\nK = 2  # N/m\n"""The stiffness."""\n\ndef f(x):\n    """Doc."""\n    return K * x\n')
+    b.write_text('K = 2\ndef f(x):\n    # a comment only\n    return K*x\n')
+    c.write_text('K = 3\ndef f(x):\n    return K*x\n')
+    assert sources.code_text(a) == sources.code_text(b)
+    assert sources.code_text(a) != sources.code_text(c)
+
+
+def test_code_digest_follows_the_packages_imports_only(tmp_path, isolated_imports, monkeypatch):
+    pkg = _uniq(tmp_path, "ownpkg")
+    files = {
+        f"{pkg}/__init__.py": "",
+        f"{pkg}/run.py": "import numpy\nfrom . import physics\n\ndef run():\n    return physics.G\n",
+        f"{pkg}/physics.py": '"""Gravity."""\nG = 9.81  # m/s²\n',
+        f"{pkg}/plots.py": "from .run import run\nCOLOUR = 'k'\n",
+    }
+    _write(tmp_path / "one", files)
+    _write(tmp_path / "two", files)
+    monkeypatch.syspath_prepend(str(tmp_path / "one"))
+    names, packages = (f"{pkg}.run",), (pkg,)
+    assert [f.name for f in sources.own_sources(names, packages)] == ["__init__.py", "physics.py", "run.py"]
+    first = sources.code_digest(names, packages)
+
+    physics = tmp_path / "one" / pkg / "physics.py"
+    physics.write_text('"""Gravity, standard (ISO 80000-3)."""\nG = 9.81\n')
+    (tmp_path / "one" / pkg / "plots.py").write_text("from .run import run\nCOLOUR = 'r'\n")
+    assert sources.code_digest(names, packages) == first  # documentation and plots only
+    physics.write_text("G = 9.80665\n")
+    assert sources.code_digest(names, packages) != first
+
+    # the same code in another folder gives the same digest
+    physics.write_text('"""Gravity."""\nG = 9.81  # m/s²\n')
+    for name in [m for m in sys.modules if m.split(".")[0] == pkg]:
+        del sys.modules[name]
+    monkeypatch.setattr(sys, "path", [str(tmp_path / "two")] + [p for p in sys.path if p != str(tmp_path / "one")])
+    assert sources.own_sources(names, packages)[0].is_relative_to(tmp_path / "two")
+    assert sources.code_digest(names, packages) == first
+
+
+def test_the_sweeps_code_is_the_methods_scene_and_parts_not_its_tables_and_figures():
+    from poempel_sim.experiments import sweep
+    files = {"/".join(f.parts[-2:]) for f in sources.own_sources(sweep.RESULT_MODULES)}
+    for needed in ("faprodmp/replan.py", "faprodmp/prodmp.py", "experiments/hyper.py", "experiments/operator.py",
+                   "experiments/methods.py", "poempel_sim/snapfit_physics.py", "poempel_sim/control.py",
+                   "poempel_cad/socket.py", "poempel_cad/stiffness.py"):
+        assert needed in files
+    assert not files & {"experiments/figures.py", "experiments/cli.py", "experiments/sweep.py", "faprodmp/plots.py"}
+    with pytest.raises(ValueError, match="is not a Python module"):
+        sources.own_sources(("poempel_sim.no_such_module",))

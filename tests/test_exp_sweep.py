@@ -140,3 +140,14 @@ def test_experiments_cli_says_in_one_line_when_demonstrations_fail(tmp_path):
     assert now == earlier
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demos", "notes.txt", "replay_executions.json",
                                                           "table1.md"]
+
+
+def test_a_change_of_the_code_is_a_new_cache_key(tmp_path, monkeypatch):
+    kw = dict(seeds=(0,), experiments=("force",), methods=("CIC",), settings=SMALL, workers=1)
+    assert S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw).computed == 1
+    assert S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw).cached == 1
+    real = S.code_version(S.RESULT_MODULES)
+    for changed in ({**real, "sources": "0" * 16}, {**real, "libraries": {**real["libraries"], "mujoco": "0.0"}}):
+        monkeypatch.setattr(S, "code_version", lambda names, changed=changed: changed)
+        again = S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw)
+        assert again.computed == 1 and again.cached == 0

@@ -26,6 +26,7 @@ from .methods import METHODS
 from .metrics import BASELINES, RATIO_BAR, bar_text, error_ratios, ratio_cells
 from .pool import run_jobs
 from .protocol import EXPERIMENT_TITLES, EXPERIMENTS
+from .sources import code_version
 from .table import atomic_write_json, atomic_write_text
 
 MAX_SEEDS = 1000
@@ -54,11 +55,18 @@ def seed_folder(out_dir, seed: int) -> Path:
     return Path(out_dir) / f"seed{seed}"
 
 
+#: The module that writes a seed's folder; its code and everything of POEMPEL's that it imports
+#: (the experiments, the table, the figures) are part of each seed's stamp.
+TABLE_MODULES = ("poempel_sim.experiments.cli",)
+
+
 def _stamp(job: dict) -> dict:
     """What a seed's table was made from: its settings, the user's methods' versions and the
-    experiment code's version (:data:`.sweep.CODE_VERSION`), not the folder it went to."""
+    experiment code's versions (:data:`.sweep.CODE_VERSION` and :func:`.sources.code_version` of
+    :data:`TABLE_MODULES`), not the folder it went to."""
     from .sweep import CODE_VERSION
-    return {**{k: v for k, v in job.items() if k != "out"}, "code": CODE_VERSION}
+    return {**{k: v for k, v in job.items() if k != "out"}, "code": CODE_VERSION,
+            "code_version": code_version(TABLE_MODULES)}
 
 
 def _stamp_path(out_dir, seed: int) -> Path:

@@ -52,6 +52,7 @@ from .methods import METHODS
 from .metrics import BASELINES, bar_text, cell, error_ratios, ratio_cells, summarize
 from .operator import OperatorParams
 from .protocol import EXPERIMENT_TITLES, run_experiment
+from .sources import code_version
 from .table import atomic_write_json, atomic_write_text, render_markdown
 
 #: Orientation families as (H digit, O digit): plug tilt matching the socket tilt, one family per
@@ -65,9 +66,14 @@ GRID_SAMPLE = ((7, 7), (3, 5), (11, 9), (5, 11), (9, 3), (2, 8), (11, 6), (8, 12
 MAX_PATTERN_VARIANTS = 4096
 ADAPTATION_EXPERIMENTS = ("force", "position")
 CODE_VERSION = 7
-"""Bump when a change of the experiment code changes results (part of the cache key). 6: a
-diverged demonstration is a discarded attempt, so tasks that used to end on one now run. 7: the
-controller's null-space projector (damping 1e-3)."""
+"""Bump when a change that :data:`RESULT_MODULES`' digest cannot see changes results (part of the
+cache key, with that digest): :func:`run_task` itself, say, or a data file. Until session 15 this
+number was the only version of the code. 6: a diverged demonstration is a discarded attempt, so
+tasks that used to end on one now run. 7: the controller's null-space projector (damping 1e-3)."""
+#: The modules whose code makes a task's numbers; with everything of POEMPEL's that they import
+#: (the methods, the operator, the scene, the parts), their code is part of the cache key
+#: (:func:`.sources.code_version`). Tables and figures are drawn from the cache and are not in it.
+RESULT_MODULES = ("poempel_sim.experiments.protocol",)
 #: How long ``--scheduler`` waits to reach the Dask scheduler, s (Dask's own default is 30 s; a
 #: scheduler on the local network answers within milliseconds, so a wrong address fails fast).
 SCHEDULER_CONNECT_S = 10.0
@@ -177,7 +183,8 @@ class SweepSettings:
 
     def digest(self, run_fn, target_fn) -> str:
         blob = json.dumps({"settings": asdict(self), "run_fn": _fn_identity(run_fn),
-                           "target_fn": _fn_identity(target_fn), "code": CODE_VERSION},
+                           "target_fn": _fn_identity(target_fn), "code": CODE_VERSION,
+                           "code_version": code_version(RESULT_MODULES)},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
