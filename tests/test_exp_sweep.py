@@ -151,3 +151,16 @@ def test_a_change_of_the_code_is_a_new_cache_key(tmp_path, monkeypatch):
         monkeypatch.setattr(S, "code_version", lambda names, changed=changed: changed)
         again = S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw)
         assert again.computed == 1 and again.cached == 0
+    assert len(again.other_digests) == 2 and again.digest not in again.other_digests
+
+
+def test_evaluate_says_when_the_cache_holds_only_other_versions(tmp_path):
+    args = ["evaluate", "--variants", "360077", "--model", "toy1d", "--workers", "1", "--demos", "2",
+            "--out", str(tmp_path)]
+    first = CliRunner().invoke(main, args + ["--executions", "1"])
+    assert first.exit_code == 0, first.output
+    assert "other folder" not in first.output
+    second = CliRunner().invoke(main, args + ["--executions", "2"])
+    assert second.exit_code == 0, second.output
+    assert "0 from the cache (the cache's 1 other folder(s) hold results of other settings or code, not used)" \
+        in second.output

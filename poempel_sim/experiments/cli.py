@@ -251,8 +251,10 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     except ContenderError as e:
         bar.close()
         raise click.ClickException(f"{e}; the sweep stopped (finished tasks stay cached)") from None
+    unused = (f" (the cache's {len(res.other_digests)} other folder(s) hold results of other settings or "
+              "code, not used)") if res.other_digests and not res.cached else ""
     bar.close(f"{len(variants)} variants on {be.name}: {res.computed} method results computed, "
-              f"{res.cached} from the cache")
+              f"{res.cached} from the cache{unused}")
     click.echo(Path(res.paths["success_md"]).read_text())
     for k, p in res.paths.items():
         click.echo(f"wrote {p}")

@@ -257,6 +257,9 @@ class SweepResult:
     paths: dict = field(default_factory=dict)
     errors: dict = field(default_factory=dict)
     """(variant, experiment, seed) -> why that task has no executions (one line)."""
+    other_digests: list = field(default_factory=list)
+    """The cache's other folders: results of other settings or other code, which this run did not
+    use (an edit of the code that makes the numbers starts a new folder)."""
 
 
 def _store(out_dir, digest, res: dict, keys: dict) -> int:
@@ -307,6 +310,8 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
     names = list(methods) + [c.name for c in contenders]
     digest = settings.digest(run_fn, target_fn)
     res = SweepResult(list(variants), digest)
+    if (Path(out_dir) / "cache").is_dir():
+        res.other_digests = sorted(p.name for p in (Path(out_dir) / "cache").iterdir() if p.is_dir() and p.name != digest)
     tasks = []
     for v, e, s in product(variants, experiments, seeds):
         missing = [m for m in names if not cache_path(out_dir, digest, v, e, s, keys[m]).exists()]
