@@ -168,7 +168,8 @@ class _NoDocstrings(ast.NodeTransformer):
 
 def code_text(path) -> str:
     """The code of a Python source file without its comments, docstrings and layout: the dump of
-    its syntax tree with the bare strings removed (the same for two files that run the same)."""
+    its syntax tree with the bare strings removed (the same for two files that run the same, under
+    one Python release: the form of the dump may change between releases, and so the digest)."""
     tree = ast.parse(Path(path).read_bytes(), filename=str(path))
     return ast.dump(_NoDocstrings().visit(tree), annotate_fields=False)
 
