@@ -1,6 +1,8 @@
 """Table I at many seeds (poempel experiments --seeds), on the quick 1-D model."""
 import json
 
+import mujoco
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -103,7 +105,11 @@ def test_a_rerun_reads_the_seeds_an_earlier_run_finished_and_runs_the_rest(tmp_p
     assert run() == ["seed 1 (from an earlier run)", "seed 0"]
     # other settings: every seed runs again
     assert run(n_exec=2) == ["seed 0", "seed 1"]
-    assert json.loads(table.read_text())["meta"]["n_exec"] == 2
+    meta = json.loads(table.read_text())["meta"]
+    assert meta["n_exec"] == 2
+    # the table says which code and libraries made it (provenance for tables compared across labs)
+    assert meta["code_version"]["libraries"]["mujoco"] == mujoco.__version__
+    assert meta["code_version"]["libraries"]["numpy"] == np.__version__
     # other code (an edit that changes what the experiments compute): every seed runs again
     real = S.code_version(S.TABLE_MODULES)
     monkeypatch.setattr(S, "code_version", lambda names: {**real, "sources": "0" * 16})

@@ -72,7 +72,9 @@ def test_resume_partly_cached_sweep(tmp_path):
     md = third.paths["success_md"].read_text()
     cic = sum(r["success"] for r in third.rows[("360077", "force")]["CIC"])
     assert f"| vertical | {cic}/{len(third.rows[('360077', 'force')]['CIC'])} |" in md
-    assert json.loads(third.paths["json"].read_text())["error_ratio"] == {}  # FA-ProDMP did not run
+    report = json.loads(third.paths["json"].read_text())
+    assert report["error_ratio"] == {}  # FA-ProDMP did not run
+    assert report["code_version"]["libraries"]["numpy"] == np.__version__
     # a different setting is a different cache key
     other = S.SweepSettings(n_demos=2, n_exec=2, duration_s=15.0)
     assert other.digest(toy1d.run_episode, toy_socket_target) != SMALL.digest(toy1d.run_episode, toy_socket_target)

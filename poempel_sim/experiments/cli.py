@@ -74,7 +74,10 @@ def _run_and_write(base: str, be, out_dir: Path, seed: int, n_exec: int, n_demos
 
     from .backends import SCENE_CONTROLLER, SCENE_FORCE_NOISE_N, SCENE_K_TRANS_N_PER_M
     from .operator import OperatorParams
+    from .sources import code_version
+    from .sweep import RESULT_MODULES
     meta = {"model": be.name, "config": base, "seed": seed, "n_exec": n_exec, "n_demos": n_demos,
+            "code_version": code_version(RESULT_MODULES),
             "hyper_parameters": HYPER.__dict__, "operator": asdict(OperatorParams()),
             "scene": {"controller": SCENE_CONTROLLER, "k_trans_n_per_m": SCENE_K_TRANS_N_PER_M,
                       "force_noise_n": SCENE_FORCE_NOISE_N},

@@ -427,7 +427,8 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         csv_lines.append(v + "," + ",".join("" if np.isnan(x) else f"{x:.3f}" for x in r))
     paths["success_csv"] = atomic_write_text(out / "success_by_variant.csv", "\n".join(csv_lines) + "\n")
     paths["json"] = atomic_write_json(out / "sweep.json", {
-        "variants": res.variants, "settings_digest": res.digest, "settings": asdict(settings),
+        "variants": res.variants, "settings_digest": res.digest, "code_version": code_version(RESULT_MODULES),
+        "settings": asdict(settings),
         "experiments": list(experiments), "methods": list(methods), "overall": overall,
         "errors": {f"{v} {e} seed{s}": msg for (v, e, s), msg in res.errors.items()},
         "error_ratio": {e: r for e, r in ratios.items() if r},
