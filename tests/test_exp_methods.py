@@ -271,13 +271,17 @@ def test_phase_stopping_holds_the_push_while_the_part_resists(excess_over_scale)
     np.testing.assert_allclose(dt_clock[np.array(probe.seen[:-1]) > t_turn + M.DT_S], rate * M.DT_S, rtol=1e-9)
     expected_steps = t_turn / M.DT_S + (T_end - t_turn) / (rate * M.DT_S) + settle / M.DT_S
     assert abs(n - expected_steps) <= 2  # the turn's step and the end's step round by one each
+    # the hold of the plan's end begins when the slowed clock passes it, in episode time
+    assert pol.plan_end_s == pytest.approx(t_turn + (T_end - t_turn) / rate, abs=2 * M.DT_S)
 
 
 def test_without_phase_stopping_the_plan_runs_on_real_time():
     probe = _PlanProbe(0.2, 0.1, 5.0)
-    n = _run_policy(M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), 0.05), 50.0)
+    pol = M.ReplanPolicy(probe, np.array([1.0, 0, 0, 0]), 0.05)
+    n = _run_policy(pol, 50.0)
     np.testing.assert_array_equal(probe.seen, np.arange(len(probe.seen)) * M.DT_S)
     assert n == round((0.2 + 0.05) / M.DT_S)
+    assert pol.plan_end_s == pytest.approx(0.2)
 
 
 def test_phase_stop_must_not_be_negative():

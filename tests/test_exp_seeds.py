@@ -58,7 +58,12 @@ def test_the_summary_counts_and_ratios_by_hand():
     assert r["per_seed"] == pytest.approx([0.2, 0.5]) and r["median"] == pytest.approx(0.35)
     assert r["seeds_at_most_bar"] == 1
     md = S.render_summary(s)
-    assert "| 2. Vertical force adaptation | FA-ProDMP | 7 5 | 12/14 | 1/2 | 0.040 |" in md
+    assert "| 2. Vertical force adaptation | FA-ProDMP | 7 5 | 12/14 | 1/2 | 0.040 | 0 | 1/2 |" in md
+    # two of seed 10's seven seats clicked in the hold: before it, 5 of 7, so no seed has ≤ 1 failure
+    tables[10]["summaries"]["force"]["FA-ProDMP"]["n_seated_in_hold"] = 2
+    fa = S.summarize_seeds(tables)["experiments"]["force"]["methods"]["FA-ProDMP"]
+    assert fa["seated_in_hold"] == [2, 0] and fa["total_in_hold"] == 2 and fa["seeds_all_but_one_before_hold"] == 0
+    assert fa["seeds_all_but_one"] == 1
     assert "| 2. Vertical force adaptation | 0.35 | 0.20–0.50 | 1/2 | CIC 1, DMP 1 | – |" in md
     # the replay bound: CIC's draws of the test setup's own demonstrations over the best baseline
     own = {"config": "FA0077", "drawn_demo_config": "FA0077"}

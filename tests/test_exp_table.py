@@ -109,3 +109,25 @@ def test_a_failed_staged_run_leaves_the_earlier_files(tmp_path):
             raise KeyboardInterrupt
     assert _files(tmp_path) == {"table1.md": "earlier\n"}
     assert [p.name for p in tmp_path.iterdir()] == ["table1.md"]
+
+
+@pytest.mark.parametrize("ramp_s, in_hold", [(4.0, False), (0.1, True)])
+def test_a_click_after_the_plan_has_ended_is_counted_as_seated_in_the_hold(ramp_s, in_hold):
+    """On the toy socket the plug lags its command. A plan that ramps to 4 mm past the target
+    groove in 4 s has the plug click on the way; one that gets there in 0.1 s ends long before the
+    plug, which must travel 13 mm over two ridges, can arrive, so the click comes while the plan's
+    end is held."""
+    from poempel_sim.experiments import methods as M
+    from poempel_sim.experiments.geometry import toy_socket_target
+    from poempel_sim.experiments.metrics import execution_metrics, summarize
+    tg = toy_socket_target("360077")
+    depth = np.linspace(-0.002, tg.target_depth_m + 0.004, int(round(ramp_s / M.DT_S)) + 1)
+    policy = M.PlanPolicy(np.array([tg.point_at_depth(d) for d in depth]), tg.quat, settle_s=2.0)
+    assert policy.plan_end_s == pytest.approx(ramp_s)
+    ep = toy1d.run_episode("360077", policy, 0, duration_s=10.0)
+    m = execution_metrics(ep, policy, method="CIC", experiment="force", seed=0, index=0)
+    assert m.success and (m.time_to_insertion_s > ramp_s) == in_hold and m.clicked_in_hold is in_hold
+    assert summarize([m.to_dict()])["n_seated_in_hold"] == int(in_hold)
+    # a policy that does not say when its plan ends (a user's method) is not judged
+    m = execution_metrics(ep, lambda obs: None, method="mine", experiment="force", seed=0, index=0)
+    assert m.clicked_in_hold is None and summarize([m.to_dict()])["n_seated_in_hold"] == 0

@@ -111,8 +111,8 @@ def write_details(summaries: dict, runs: dict, path, methods=None) -> Path:
     from . import protocol
     from .methods import METHODS
     from .table import atomic_write_text
-    lines = ["| Experiment | Method | successes | position error cm (mean ± std) | peak force N (mean / max) "
-             "| replanning events (mean) |", "|---|---|---|---|---|---|"]
+    lines = ["| Experiment | Method | successes | of them clicked during the hold | position error cm (mean ± std) "
+             "| peak force N (mean / max) | replanning events (mean) |", "|---|---|---|---|---|---|---|"]
     for e, per in summaries.items():
         for m in METHODS if methods is None else methods:
             s = per.get(m)
@@ -120,6 +120,7 @@ def write_details(summaries: dict, runs: dict, path, methods=None) -> Path:
                 continue
             diverged = f" ({s['n_diverged']} diverged)" if s.get("n_diverged") else ""
             lines.append(f"| {protocol.EXPERIMENT_TITLES[e]} | {m} | {s['n_success']}/{s['n']}{diverged} | "
+                         f"{s.get('n_seated_in_hold', 0)} | "
                          f"{s['position_error_cm_mean']:.3f} ± {s['position_error_cm_std']:.3f} | "
                          f"{s['peak_force_n_mean']:.1f} / {s['peak_force_n_max']:.1f} | {s['n_replans_mean']:.1f} |")
     lines.append("")

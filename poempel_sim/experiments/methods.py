@@ -174,6 +174,7 @@ class PlanPolicy:
                  info: dict | None = None):
         self.plan_pos_m = np.asarray(plan_pos_m, float)
         self.quat = np.asarray(quat, float)
+        self.dt_s = float(dt_s)
         self.n_end = len(self.plan_pos_m) - 1 + int(round(settle_s / dt_s))
         self.events: list = []
         self.info = info or {}
@@ -181,6 +182,11 @@ class PlanPolicy:
     @property
     def n_replans(self) -> int:
         return len(self.events)
+
+    @property
+    def plan_end_s(self) -> float:
+        """Episode time at which the plan ends and the hold of its last command begins, s."""
+        return (len(self.plan_pos_m) - 1) * self.dt_s
 
     def __call__(self, obs):
         k = min(obs.step, len(self.plan_pos_m) - 1)
@@ -244,6 +250,12 @@ class ReplanPolicy:
     def T_end(self) -> float:
         """End of the executed plan on its clock, s (a switch of mode may change it)."""
         return float(self.replanner.T[-1])
+
+    @property
+    def plan_end_s(self) -> float:
+        """Episode time at which the plan ended (its clock passed :attr:`T_end`) and the hold of
+        its last command began, s; before that, when the plan would end on real time."""
+        return self.t_stop - self.settle_s
 
     def __call__(self, obs):
         rp = self.replanner

@@ -34,6 +34,11 @@ class ExecutionMetrics:
     replan_times_s : list of float, s
     divergence_reason : str
         The simulator's one-line reason when ``diverged``.
+    clicked_in_hold : bool or None
+        The target groove's first click came after the plan had ended, while its last command was
+        held (``settle_s``): the plug got there with the command standing still, which in this
+        simulation is mostly friction creep over the last ridge (docs/experiments.md). None when
+        the policy does not say when its plan ends (a user's method).
     """
 
     method: str
@@ -49,6 +54,7 @@ class ExecutionMetrics:
     diverged: bool = False
     replan_times_s: list | None = None
     divergence_reason: str = ""
+    clicked_in_hold: bool | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -56,13 +62,16 @@ class ExecutionMetrics:
 
 def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment: str, seed: int,
                       index: int) -> ExecutionMetrics:
-    """Metrics of an episode run by ``policy`` (its ``events`` give the replanning events)."""
+    """Metrics of an episode run by ``policy`` (its ``events`` give the replanning events, its
+    ``plan_end_s`` when its plan ended)."""
     times = replan_times_s(policy)
+    plan_end, click = getattr(policy, "plan_end_s", None), result.time_to_insertion_s
+    in_hold = None if plan_end is None else bool(click is not None and click > plan_end)
     return ExecutionMetrics(method=method, experiment=experiment, config=result.config, seed=int(seed),
                             index=int(index), position_error_cm=float(result.position_error_m) * 100.0,
                             success=bool(result.success), peak_force_n=float(result.peak_force_n),
                             n_replans=len(times), time_to_insertion_s=result.time_to_insertion_s,
-                            diverged=bool(result.diverged), replan_times_s=times)
+                            diverged=bool(result.diverged), replan_times_s=times, clicked_in_hold=in_hold)
 
 
 def replan_times_s(policy) -> list:
@@ -133,7 +142,8 @@ def summarize(rows: list[dict]) -> dict:
     Returns
     -------
     dict with n, n_success, success_rate, position_error_cm_mean/std, peak_force_n_mean/max,
-    n_replans_mean, time_to_insertion_s_mean (over successful insertions; None if none), n_diverged.
+    n_replans_mean, time_to_insertion_s_mean (over successful insertions; None if none), n_diverged,
+    n_seated_in_hold (successes whose target click came while the plan's end was held).
     Position errors and peak forces are averaged over the executions that did not diverge (NaN when
     every one diverged); a diverged execution counts as a failure.
     """
@@ -151,7 +161,8 @@ def summarize(rows: list[dict]) -> dict:
             "peak_force_n_mean": float(peak.mean()), "peak_force_n_max": float(peak.max()),
             "n_replans_mean": float(np.mean([r["n_replans"] for r in rows])),
             "time_to_insertion_s_mean": float(np.mean(tti)) if tti else None,
-            "n_diverged": int(sum(bool(r.get("diverged")) for r in rows))}
+            "n_diverged": int(sum(bool(r.get("diverged")) for r in rows)),
+            "n_seated_in_hold": int(sum(bool(r["success"]) and bool(r.get("clicked_in_hold")) for r in rows))}
 
 
 def cell(summary: dict) -> str:

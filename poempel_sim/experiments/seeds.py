@@ -155,6 +155,11 @@ def summarize_seeds(tables: dict, executions: dict | None = None) -> dict:
                        "position_error_cm": [s["position_error_cm_mean"] for s in ss]}
             rows[m]["total"] = sum(rows[m]["successes"])
             rows[m]["seeds_all_but_one"] = sum(k >= n - 1 for k in rows[m]["successes"])
+            # seats whose click came while the plan's end was held (tables before session 15: 0)
+            rows[m]["seated_in_hold"] = [s.get("n_seated_in_hold", 0) for s in ss]
+            rows[m]["total_in_hold"] = sum(rows[m]["seated_in_hold"])
+            rows[m]["seeds_all_but_one_before_hold"] = sum(
+                k - h >= n - 1 for k, h in zip(rows[m]["successes"], rows[m]["seated_in_hold"]))
             rows[m]["position_error_cm_mean"] = statistics.fmean(rows[m]["position_error_cm"])
         entry = {"title": EXPERIMENT_TITLES[e], "key": e, "methods": rows}
         ratio = error_ratios([{m: rows[m]["position_error_cm"][i] for m in rows} for i in range(len(seeds))],
@@ -188,15 +193,20 @@ def render_summary(summary: dict) -> str:
     seeds, methods = summary["seeds"], summary["methods"]
     k = len(seeds)
     lines = [f"Table I at {k} seeds ({_seed_list(seeds)}): successes per seed, their sum, the seeds at which "
-             "all but at most one execution seated, and the mean position error over every execution.", "",
-             "| Experiment | Method | successes per seed | total | seeds with ≤ 1 failure | mean error cm |",
-             "|---|---|---|---|---|---|"]
+             "all but at most one execution seated, and the mean position error over every execution. "
+             "\"In the hold\": of the seats, those whose click came after the plan had ended, while its "
+             "last command was held; the last column counts the seeds with at most one failure "
+             "without them.", "",
+             "| Experiment | Method | successes per seed | total | seeds with ≤ 1 failure | mean error cm "
+             "| in the hold | seeds with ≤ 1 failure before the hold |",
+             "|---|---|---|---|---|---|---|---|"]
     for e in summary["experiments"].values():
         for m in methods:
             r = e["methods"][m]
             lines.append(f"| {e['title']} | {m} | {' '.join(map(str, r['successes']))} | "
                          f"{r['total']}/{r['n_per_seed'] * k} | {r['seeds_all_but_one']}/{k} | "
-                         f"{r['position_error_cm_mean']:.3f} |")
+                         f"{r['position_error_cm_mean']:.3f} | {r['total_in_hold']} | "
+                         f"{r['seeds_all_but_one_before_hold']}/{k} |")
     lines += ["", f"FA-ProDMP's mean position error over the best baseline's (the lowest of "
               f"{', '.join(BASELINES)} at that seed):", "",
               f"| Experiment | median | range | seeds at most {bar_text()} | best baseline (seeds) "
