@@ -166,3 +166,16 @@ def test_evaluate_says_when_the_cache_holds_only_other_versions(tmp_path):
     assert second.exit_code == 0, second.output
     assert "0 from the cache (the cache's 1 other folder(s) hold results of other settings or code, not used)" \
         in second.output
+
+
+def test_the_report_counts_the_seats_that_clicked_during_the_hold(tmp_path):
+    def row(success, in_hold):
+        return {"position_error_cm": 0.02 if success else 0.08, "peak_force_n": 20.0, "success": success,
+                "n_replans": 0, "time_to_insertion_s": 4.0 if success else None, "clicked_in_hold": in_hold}
+
+    res = S.SweepResult(["360077"], "0" * 16)
+    res.rows[("360077", "force")] = {"CIC": [row(True, False), row(False, False)],
+                                     "FA-ProDMP": [row(True, True), row(True, False), row(False, False)]}
+    paths = S.write_reports(res, tmp_path, ("force",), ("CIC", "FA-ProDMP"), SMALL)
+    assert ("Seats whose click came after the plan had ended, while its last command was held (counted as "
+            "successes): CIC 0 of 1, FA-ProDMP 1 of 2.") in paths["success_md"].read_text()

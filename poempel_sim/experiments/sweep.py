@@ -407,6 +407,11 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
                   "|---|---|---|---|---|"]
         lines += [f"| {EXPERIMENT_TITLES.get(e, e)} | " + " | ".join(ratio_cells(r, "variant")) + " |"
                   for e, r in ratios.items() if r]
+    in_hold = {m: overall[m].get("n_seated_in_hold", 0) for m in methods}
+    if any(in_hold.values()):
+        lines += ["", "Seats whose click came after the plan had ended, while its last command was held "
+                  "(counted as successes): " + ", ".join(
+                      f"{m} {in_hold[m]} of {overall[m]['n_success']}" for m in methods) + "."]
     diverged = {m: overall[m].get("n_diverged", 0) for m in methods}
     if any(diverged.values()):
         lines += ["", "Executions whose simulation diverged (counted as failures): "
