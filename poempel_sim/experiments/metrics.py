@@ -70,7 +70,7 @@ def execution_metrics(result: EpisodeResult, policy, *, method: str, experiment:
     return ExecutionMetrics(method=method, experiment=experiment, config=result.config, seed=int(seed),
                             index=int(index), position_error_cm=float(result.position_error_m) * 100.0,
                             success=bool(result.success), peak_force_n=float(result.peak_force_n),
-                            n_replans=len(times), time_to_insertion_s=result.time_to_insertion_s,
+                            n_replans=len(times), time_to_insertion_s=click,
                             diverged=bool(result.diverged), replan_times_s=times, clicked_in_hold=in_hold)
 
 
