@@ -66,11 +66,13 @@ def add_socket_mount(spec: mujoco.MjSpec, horizontal: bool) -> tuple[mujoco.MjsB
 
 def build_rig(cfg: Config, *, horizontal: bool = False, plug: PlugParams = PlugParams(),
               socket: SocketParams = SocketParams(), timestep_s: float = sp.TIMESTEP_S,
-              n_sectors: int = sp.SOCKET_SECTORS) -> tuple[mujoco.MjSpec, sp.PlugHandles, sp.SnapFitPhysics]:
-    """The rig's MjSpec for configuration ``cfg`` (uses its stiffness level and groove layout)."""
+              n_sectors: int = sp.SOCKET_SECTORS, impratio: float = sp.IMPRATIO
+              ) -> tuple[mujoco.MjSpec, sp.PlugHandles, sp.SnapFitPhysics]:
+    """The rig's MjSpec for configuration ``cfg`` (uses its stiffness level and groove layout;
+    ``impratio``: MuJoCo's friction impedance ratio, :func:`~poempel_sim.snapfit_physics.configure_options`)."""
     spec = mujoco.MjSpec()
     spec.modelname = f"insertion_rig_{cfg.code}"
-    sp.configure_options(spec, timestep_s)
+    sp.configure_options(spec, timestep_s, impratio)
     spec.compiler.degree = False
     phys = sp.snapfit_physics(cfg.stiffness_level, plug, socket, timestep_s)
     world = spec.worldbody
@@ -138,12 +140,14 @@ class InsertionTrace:
 def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = SPEED_M_S,
                   target_groove: int | None = None, hold_s: float = 0.05, settle_s: float = SETTLE_S,
                   plug: PlugParams = PlugParams(), socket: SocketParams = SocketParams(),
-                  timestep_s: float = sp.TIMESTEP_S) -> InsertionTrace:
+                  timestep_s: float = sp.TIMESTEP_S, impratio: float = sp.IMPRATIO) -> InsertionTrace:
     """Drive the plug in at ``speed_m_s`` until its crest reaches the target groove's depth (default:
-    the configuration's target groove), hold ``hold_s``, release the drive and settle ``settle_s``."""
+    the configuration's target groove), hold ``hold_s``, release the drive and settle ``settle_s``.
+    ``impratio``: MuJoCo's friction impedance ratio (:data:`poempel_sim.snapfit_physics.IMPRATIO`)."""
     import time
     wall = time.perf_counter()
-    spec, handles, phys = build_rig(cfg, horizontal=horizontal, plug=plug, socket=socket, timestep_s=timestep_s)
+    spec, handles, phys = build_rig(cfg, horizontal=horizontal, plug=plug, socket=socket, timestep_s=timestep_s,
+                                    impratio=impratio)
     model = spec.compile()
     sp.compensate_contact_softness(model, handles, phys)
     data = mujoco.MjData(model)

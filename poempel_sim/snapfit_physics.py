@@ -55,6 +55,15 @@ from . import exact_pieces as ep
 
 #: Control period and the timestep the physics is calibrated at, s.
 TIMESTEP_S = 1e-3
+#: MuJoCo's ``impratio`` in every scene: its default, 1, with which the rig was calibrated at
+#: 5 mm/s. Its friction is soft: a pad pushed slowly creeps over the flank, so the peak force falls
+#: with the insertion speed, to 35-39 % of the analytic W at 0.05-0.2 mm/s (docs/simulation.md,
+#: "Rate dependence"). Table I and the sweep were measured with it.
+IMPRATIO = 1.0
+#: The impratio at which the rig's peaks stop depending on speed: within 0.3 % of W from
+#: 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s, every level. Not yet used by the scenes: with it
+#: every experiment has to be measured again (docs/experiments.md).
+IMPRATIO_RATE_INDEPENDENT = 100.0
 #: Number of latch pads around the ridge.
 N_LATCHES = 8
 #: Natural frequency of each latch pad on its spring (sets its armature), Hz.
@@ -219,13 +228,17 @@ def snapfit_physics(level: int, plug: PlugParams = PlugParams(), socket: SocketP
         timestep_s=timestep_s, solref=(2 * timestep_s, 1.0), solimp=SOLIMP)
 
 
-def configure_options(spec: mujoco.MjSpec, timestep_s: float = TIMESTEP_S) -> None:
+def configure_options(spec: mujoco.MjSpec, timestep_s: float = TIMESTEP_S, impratio: float = IMPRATIO) -> None:
     """Set the global options the snap-fit physics is calibrated with: the timestep, the
     implicitfast integrator, elliptic friction cones and the Newton solver. The constraint Jacobian
     is stored sparse: the same equations (results agree to rounding), but with dozens of latch
     contacts on the 15-dof arm + plug the Newton step runs about 40 % faster than with MuJoCo's
-    default (dense below 60 dofs)."""
+    default (dense below 60 dofs). ``impratio`` is MuJoCo's ratio of frictional to normal
+    constraint impedance (see :data:`IMPRATIO`)."""
+    if not impratio >= 1.0:
+        raise ValueError(f"impratio = {impratio} must be at least 1 (MuJoCo's default is 1)")
     spec.option.timestep = timestep_s
+    spec.option.impratio = impratio
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON

@@ -35,6 +35,8 @@ def test_bad_arguments_raise():
         sp.snapfit_physics(3, n_latches=2)
     with pytest.raises(ValueError, match="stiffness level"):
         sp.snapfit_physics(16)
+    with pytest.raises(ValueError, match="impratio"):
+        ir.build_rig(Config(stiffness_level=7), impratio=0.5)
 
 
 def test_seated_groove():
@@ -82,6 +84,33 @@ def test_peak_rises_with_level(quick):
 def test_horizontal_insertion_matches_analytic():
     _check(ir.analyse_insertion(ir.run_insertion(Config(stiffness_level=7, groove_layout=2, target_groove=3),
                                                  horizontal=True)))
+
+
+# The rig is calibrated at 5 mm/s. A slow push holds the ridge against a flank for seconds, and
+# then friction has to act as static friction: W is a quasi-static force, so it must not depend on
+# the speed. The arm scene's firm plug meets its peaks at 0.4-1.5 mm/s (docs/simulation.md).
+SLOW_M_S = 0.2e-3
+
+
+def _slow_firm(impratio):
+    cfg = Config(stiffness_level=15, groove_layout=2, target_groove=0)
+    return ir.analyse_insertion(ir.run_insertion(cfg, speed_m_s=SLOW_M_S, impratio=impratio))
+
+
+@pytest.mark.xfail(strict=True, reason="MuJoCo's soft friction at impratio 1 (the scenes' setting) lets the "
+                   "pads creep over the flank under a slow push: the firm plug's peak is 15.9 N at 0.2 mm/s "
+                   "against W = 40.5 N (41.2 N at 5 mm/s); docs/simulation.md, 'Rate dependence'")
+def test_peak_does_not_depend_on_speed_with_the_scenes_friction():
+    r = _slow_firm(sp.IMPRATIO)
+    assert np.all(np.abs(r.peak_error) <= 0.05), r.peak_n
+
+
+def test_peak_does_not_depend_on_speed_with_stiff_friction():
+    """With the friction impedance 100× the normal one the slow push meets W (measured: 40.48 N
+    against 40.51 N), and the calibration at 5 mm/s still holds."""
+    assert np.all(np.abs(_slow_firm(sp.IMPRATIO_RATE_INDEPENDENT).peak_error) <= 0.02)
+    _check(ir.analyse_insertion(ir.run_insertion(Config(stiffness_level=15, groove_layout=2, target_groove=3),
+                                                 impratio=sp.IMPRATIO_RATE_INDEPENDENT)))
 
 
 @pytest.mark.slow
