@@ -86,6 +86,14 @@ def replan_times_s(policy) -> list:
     return [float(ev.t) for ev in (getattr(policy, "events", []) or [])]
 
 
+def trace(ep, policy, every: int = 10) -> dict:
+    """Every ``every``-th sample of an episode for the figures: time (s), commanded and actual
+    position (m), measured force (N), and the policy's replanning times (s)."""
+    return {"t_s": ep.t_s[::every].tolist(), "cmd": ep.commanded_pos_m[::every].tolist(),
+            "pos": ep.actual_pos_m[::every].tolist(), "force": ep.wrench_n[::every, :3].tolist(),
+            "events_s": replan_times_s(policy)}
+
+
 def distribution_data(policy, data) -> dict:
     """Prior and conditioned (after all events of one execution) mean and std of an FA-ProDMP policy.
 

@@ -62,7 +62,7 @@ from . import methods as M
 from .contenders import check_names, executions
 from .geometry import SocketTarget
 from .hyper import HYPER, MethodHyperParams
-from .metrics import distribution_data, drawn_demo_fields, replan_times_s, run_execution
+from .metrics import distribution_data, drawn_demo_fields, run_execution, trace
 from .openloop import OpenLoopMemo
 from .operator import Demonstration, Operator, OperatorParams, collect_demonstrations, record_demonstration
 
@@ -184,12 +184,6 @@ def _default_run_fn():
     return scene_episode
 
 
-def _trace(ep, policy, every: int = 10) -> dict:
-    return {"t_s": ep.t_s[::every].tolist(), "cmd": ep.commanded_pos_m[::every].tolist(),
-            "pos": ep.actual_pos_m[::every].tolist(), "force": ep.wrench_n[::every, :3].tolist(),
-            "events_s": replan_times_s(policy)}
-
-
 def _max_command_depth_mm(ep, target: SocketTarget) -> float:
     """Deepest commanded plug-face position past the seated pose, mm."""
     d = (ep.commanded_pos_m - target.entry_m) @ target.axis
@@ -295,7 +289,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(_trace(ep, policy) | {"config": high_cfg})
+                traces.append(trace(ep, policy) | {"config": high_cfg})
                 if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                     run.extras["conditioned"] = distribution_data(policy, data)
             if progress:
@@ -313,7 +307,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(_trace(ep, policy) | {"config": high_cfg})
+                traces.append(trace(ep, policy) | {"config": high_cfg})
             if progress:
                 progress(f"{c.name} {len(rows)}/{n_exec}")
         run.rows[c.name] = rows

@@ -32,7 +32,7 @@ from poempel_cad.config import Config, decode
 from . import methods as M
 from .contenders import check_names, executions
 from .hyper import HYPER, MethodHyperParams
-from .metrics import distribution_data, drawn_demo_fields, replan_times_s, run_execution
+from .metrics import distribution_data, drawn_demo_fields, run_execution, trace
 from .openloop import OpenLoopMemo
 from .operator import OperatorParams, collect_demonstrations
 
@@ -127,12 +127,6 @@ class ExperimentRun:
     extras: dict = field(default_factory=dict)
 
 
-def _trace(ep, policy, every: int = 10) -> dict:
-    return {"t_s": ep.t_s[::every].tolist(), "cmd": ep.commanded_pos_m[::every].tolist(),
-            "pos": ep.actual_pos_m[::every].tolist(), "force": ep.wrench_n[::every, :3].tolist(),
-            "events_s": replan_times_s(policy)}
-
-
 def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Callable, target_fn: Callable,
                    *, methods=M.METHODS, n_demos: int = 7, n_exec: int = 7, duration_s: float = 20.0,
                    hp: MethodHyperParams = HYPER, operator: OperatorParams = OperatorParams(),
@@ -192,7 +186,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                                             method=m, experiment=experiment, seed=seed, index=len(rows))
                 rows.append(metrics.to_dict() | drawn_demo_fields(policy, demos))
                 if keep_traces and ep is not None:
-                    traces.append(_trace(ep, policy) | {"config": test_cfg})
+                    traces.append(trace(ep, policy) | {"config": test_cfg})
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                         run.extras["conditioned"] = distribution_data(policy, data)
         run.rows[m] = rows
@@ -205,7 +199,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                                                     experiment=experiment, duration_s=duration_s):
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(_trace(ep, policy) | {"config": test_cfg})
+                traces.append(trace(ep, policy) | {"config": test_cfg})
         run.rows[c.name] = rows
         if keep_traces:
             run.traces[c.name] = traces
