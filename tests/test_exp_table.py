@@ -131,3 +131,26 @@ def test_a_click_after_the_plan_has_ended_is_counted_as_seated_in_the_hold(ramp_
     # a policy that does not say when its plan ends (a user's method) is not judged
     m = execution_metrics(ep, lambda obs: None, method="mine", experiment="force", seed=0, index=0)
     assert m.clicked_in_hold is None and summarize([m.to_dict()])["n_seated_in_hold"] == 0
+
+
+def test_traces_name_the_rows_they_belong_to():
+    """A diverged execution has no trace, so each trace carries its row's index."""
+    from poempel_sim.episode_types import SimulationDiverged
+    from poempel_sim.experiments.geometry import toy_socket_target
+    from poempel_sim.experiments.operator import Operator
+    from poempel_sim.experiments.protocol import run_experiment
+
+    calls = []
+
+    def second_execution_diverges(cfg, policy, seed, **kw):
+        if not isinstance(policy, Operator):
+            calls.append(seed)
+            if len(calls) == 2:
+                raise SimulationDiverged(f"episode {cfg} seed {seed} diverged at t = 1.000 s: NaN in the state")
+        return toy1d.run_episode(cfg, policy, seed, **kw)
+
+    run = run_experiment("replay", "360077", 0, second_execution_diverges, toy_socket_target, methods=("CIC",),
+                         n_demos=2, n_exec=4, keep_traces=True, reuse_open_loop=False)
+    rows, traces = run.rows["CIC"], run.traces["CIC"]
+    assert [r["diverged"] for r in rows] == [False, True, False, False]
+    assert [tr["index"] for tr in traces] == [r["index"] for r in rows if not r["diverged"]] == [0, 2, 3]

@@ -289,7 +289,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(trace(ep, policy) | {"config": high_cfg})
+                traces.append(trace(ep, policy) | {"config": high_cfg, "index": rows[-1]["index"]})
                 if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                     run.extras["conditioned"] = distribution_data(policy, data)
             if progress:
@@ -307,7 +307,7 @@ def run_powerplug_experiment(seed: int = 0, n_low: int = 7, n_high: int = 1, n_e
             row["max_command_depth_mm"] = None if ep is None else _max_command_depth_mm(ep, tg[high_cfg])
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(trace(ep, policy) | {"config": high_cfg})
+                traces.append(trace(ep, policy) | {"config": high_cfg, "index": rows[-1]["index"]})
             if progress:
                 progress(f"{c.name} {len(rows)}/{n_exec}")
         run.rows[c.name] = rows

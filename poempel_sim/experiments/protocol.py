@@ -114,7 +114,8 @@ class ExperimentRun:
     ----------
     rows : dict method -> list of execution-metric dicts
     demos : list of Demonstration
-    traces : dict method -> list of dict (downsampled time series, only with ``keep_traces``)
+    traces : dict method -> list of dict (downsampled time series, only with ``keep_traces``;
+        a diverged execution has none, so each carries its row's ``index``)
     extras : dict (e.g. prior and conditioned distributions for the figures)
     """
 
@@ -186,7 +187,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                                             method=m, experiment=experiment, seed=seed, index=len(rows))
                 rows.append(metrics.to_dict() | drawn_demo_fields(policy, demos))
                 if keep_traces and ep is not None:
-                    traces.append(trace(ep, policy) | {"config": test_cfg})
+                    traces.append(trace(ep, policy) | {"config": test_cfg, "index": rows[-1]["index"]})
                     if m == "FA-ProDMP" and "conditioned" not in run.extras and policy.n_replans:
                         run.extras["conditioned"] = distribution_data(policy, data)
         run.rows[m] = rows
@@ -199,7 +200,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
                                                     experiment=experiment, duration_s=duration_s):
             rows.append(row)
             if keep_traces and ep is not None:
-                traces.append(trace(ep, policy) | {"config": test_cfg})
+                traces.append(trace(ep, policy) | {"config": test_cfg, "index": rows[-1]["index"]})
         run.rows[c.name] = rows
         if keep_traces:
             run.traces[c.name] = traces
