@@ -57,12 +57,12 @@ from . import exact_pieces as ep
 TIMESTEP_S = 1e-3
 #: MuJoCo's ``impratio`` in every scene: its default, 1, with which the rig was calibrated at
 #: 5 mm/s. Its friction is soft: a pad pushed slowly creeps over the flank, so the peak force falls
-#: with the insertion speed, to 35-39 % of the analytic W at 0.05-0.2 mm/s (docs/simulation.md,
+#: with the insertion speed, to 34-43 % of the analytic W at 0.05-0.2 mm/s (docs/simulation.md,
 #: "Rate dependence"). Table I and the sweep were measured with it.
 IMPRATIO = 1.0
 #: The impratio at which the rig's peaks stop depending on speed: within 0.3 % of W from
-#: 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s, every level. Not yet used by the scenes: with it
-#: every experiment has to be measured again (docs/experiments.md).
+#: 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s, at levels 3, 7, B and F. The scenes do not use
+#: it yet: with it every experiment has to be measured again (docs/experiments.md, "Friction").
 IMPRATIO_RATE_INDEPENDENT = 100.0
 #: Number of latch pads around the ridge.
 N_LATCHES = 8
