@@ -1,8 +1,8 @@
 """Regenerate the rate-dependence table and figure of docs/simulation.md ("Rate dependence").
 
 Drives the insertion rig (groove layout 2, to its second groove) at 5, 1, 0.2 and 0.05 mm/s for
-stiffness levels 3, 7, B and F, once with MuJoCo's default friction impedance (``snapfit_physics.IMPRATIO_MUJOCO_DEFAULT``) and
-once with the scenes' (``IMPRATIO``); writes ``docs/img/sim_rate_dependence.png`` and prints the
+stiffness levels 3, 7, B and F, once with the scenes' friction (``snapfit_physics.IMPRATIO``) and
+once with ``IMPRATIO_RATE_INDEPENDENT``; writes ``docs/img/sim_rate_dependence.png`` and prints the
 Markdown table. The slowest runs take about a minute each (about 12 min in all). Usage::
 
     python docs/make_rate_figure.py > /tmp/rate.md
@@ -25,7 +25,7 @@ from poempel_sim import snapfit_physics as sp  # noqa: E402
 IMG = Path(__file__).resolve().parent / "img"
 LEVELS = (3, 7, 11, 15)
 SPEEDS_M_S = (5e-3, 1e-3, 0.2e-3, 0.05e-3)
-IMPRATIOS = (sp.IMPRATIO_MUJOCO_DEFAULT, sp.IMPRATIO)
+IMPRATIOS = (sp.IMPRATIO, sp.IMPRATIO_RATE_INDEPENDENT)
 
 
 def main() -> None:

@@ -55,17 +55,15 @@ from . import exact_pieces as ep
 
 #: Control period and the timestep the physics is calibrated at, s.
 TIMESTEP_S = 1e-3
-#: MuJoCo's default ``impratio`` (the ratio of frictional to normal constraint impedance), 1. Its
-#: friction is soft: a pad pushed slowly creeps over the flank, so the peak force falls with the
-#: insertion speed, to 34-43 % of the analytic W at 0.05-0.2 mm/s (docs/simulation.md, "Rate
-#: dependence"). The rig was calibrated with it at 5 mm/s, and every scene used it until session 17.
-IMPRATIO_MUJOCO_DEFAULT = 1.0
-#: The ``impratio`` of every scene: friction impedance 100 times the normal one, so that friction
-#: holds below the Coulomb limit as static friction does. The rig's peaks then stay within 0.3 % of
-#: W from 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s (levels 3, 7, B and F), as with 1 at 5 mm/s;
-#: 10 is not enough (50-61 % of W at 0.05 mm/s). W is a quasi-static force, so the snap-fit model
-#: asks for a peak that does not depend on the speed.
-IMPRATIO = 100.0
+#: MuJoCo's ``impratio`` in every scene: its default, 1, with which the rig was calibrated at
+#: 5 mm/s. Its friction is soft: a pad pushed slowly creeps over the flank, so the peak force falls
+#: with the insertion speed, to 34-43 % of the analytic W at 0.05-0.2 mm/s (docs/simulation.md,
+#: "Rate dependence"). Table I and the sweep were measured with it.
+IMPRATIO = 1.0
+#: The impratio at which the rig's peaks stop depending on speed: within 0.3 % of W from
+#: 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s, at levels 3, 7, B and F. The scenes do not use
+#: it yet: with it every experiment has to be measured again (docs/experiments.md, "Friction").
+IMPRATIO_RATE_INDEPENDENT = 100.0
 #: Number of latch pads around the ridge.
 N_LATCHES = 8
 #: Natural frequency of each latch pad on its spring (sets its armature), Hz.
@@ -238,7 +236,7 @@ def configure_options(spec: mujoco.MjSpec, timestep_s: float = TIMESTEP_S, impra
     default (dense below 60 dofs). ``impratio`` is MuJoCo's ratio of frictional to normal
     constraint impedance (see :data:`IMPRATIO`)."""
     if not impratio >= 1.0:
-        raise ValueError(f"impratio = {impratio} must be at least 1 (MuJoCo's default); the scenes use {IMPRATIO:g}")
+        raise ValueError(f"impratio = {impratio} must be at least 1 (MuJoCo's default is 1)")
     spec.option.timestep = timestep_s
     spec.option.impratio = impratio
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

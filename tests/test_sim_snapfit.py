@@ -5,9 +5,7 @@ import numpy as np
 import pytest
 
 from poempel_cad import stiffness
-from poempel_cad import socket as socket_mod
 from poempel_cad.config import Config
-from poempel_cad.params import PlugParams, SocketParams
 from poempel_sim import insertion_rig as ir
 from poempel_sim import snapfit_physics as sp
 
@@ -63,10 +61,7 @@ def test_click_detector_reports_release_in_a_groove():
 def _check(r: ir.InsertionResult):
     assert np.all(np.abs(r.peak_error) <= 0.25), r.peak_n
     assert min(r.click_drop) >= 0.40, r.click_drop
-    # seated as the experiments read it: the crest within the groove's free play (0.295 mm), or just
-    # onto the next flank, where friction holds it (mu = 0.6 > tan 30 deg): the click throws the plug
-    # forward and static friction keeps it there (0.305 mm at levels 0 and 7)
-    assert abs(r.seated_error_m) <= (socket_mod.free_play_mm(SocketParams(), PlugParams()) + 0.05) * 1e-3
+    assert abs(r.seated_error_m) <= 0.3e-3, r.seated_error_m
     assert r.clicks == tuple(range(len(r.click_drop)))
 
 
@@ -102,25 +97,20 @@ def _slow_firm(impratio):
     return ir.analyse_insertion(ir.run_insertion(cfg, speed_m_s=SLOW_M_S, impratio=impratio))
 
 
+@pytest.mark.xfail(strict=True, reason="MuJoCo's soft friction at impratio 1 (the scenes' setting) lets the "
+                   "pads creep over the flank under a slow push: the firm plug's peak is 15.9 N at 0.2 mm/s "
+                   "against W = 40.5 N (41.2 N at 5 mm/s); docs/simulation.md, 'Rate dependence'")
 def test_peak_does_not_depend_on_speed_with_the_scenes_friction():
-    """With the scenes' friction (impedance 100x the normal one) the slow push meets W (measured:
-    40.48 N against 40.51 N), and the calibration at 5 mm/s still holds."""
-    assert np.all(np.abs(_slow_firm(sp.IMPRATIO).peak_error) <= 0.02)
-    _check(ir.analyse_insertion(ir.run_insertion(Config(stiffness_level=15, groove_layout=2, target_groove=3))))
+    r = _slow_firm(sp.IMPRATIO)
+    assert np.all(np.abs(r.peak_error) <= 0.05), r.peak_n
 
 
-def test_mujoco_default_friction_creeps_towards_the_frictionless_force():
-    """Why the scenes do not use MuJoCo's default impratio of 1: under a slow push the pads creep
-    over the flanks and the peak falls towards the frictionless force W tan(a) (1 - mu tan(a)) /
-    (mu + tan(a)) of the snap-fit model (a the 30° lead angle) (0.32 W at level F; measured 15.9 N = 0.39 W at 0.2 mm/s,
-    against 41.2 N at 5 mm/s)."""
-    r = _slow_firm(sp.IMPRATIO_MUJOCO_DEFAULT)
-    ph = sp.snapfit_physics(15)
-    t, mu = math.tan(math.radians(ph.lead_angle_deg)), ph.friction
-    frictionless = t * (1 - mu * t) / (mu + t)
-    ratio = np.asarray(r.peak_n) / r.analytic_peak_n
-    assert np.all(ratio < 0.5), ratio
-    assert np.all(ratio > frictionless), (ratio, frictionless)
+def test_peak_does_not_depend_on_speed_with_stiff_friction():
+    """With the friction impedance 100× the normal one the slow push meets W (measured: 40.48 N
+    against 40.51 N), and the calibration at 5 mm/s still holds."""
+    assert np.all(np.abs(_slow_firm(sp.IMPRATIO_RATE_INDEPENDENT).peak_error) <= 0.02)
+    _check(ir.analyse_insertion(ir.run_insertion(Config(stiffness_level=15, groove_layout=2, target_groove=3),
+                                                 impratio=sp.IMPRATIO_RATE_INDEPENDENT)))
 
 
 @pytest.mark.slow

@@ -197,9 +197,8 @@ from dataclasses import asdict, dataclass
 class MethodHyperParams:
     """Hyper-parameters of DMP, ProMP, ProDMP and FA-ProDMP (with the force-event replanner)."""
 
-    n_basis: int = 30
-    """Basis functions per dimension K, of every primitive (DMP, ProMP, ProDMP, FA-ProDMP). The
-    authors' 20 until the eleventh validation (session 17) chose 30 (module docstring)."""
+    n_basis: int = 20
+    """Basis functions per dimension K."""
     alpha: float = 25.0
     """Spring constant of the (Pro)DMP transformation system (β = α/4)."""
     alpha_phase: float = 2.0
@@ -233,15 +232,13 @@ class MethodHyperParams:
     0.2 s; the fifth excluded it (module docstring)."""
     window_points: int = 1
     """Steps of that window conditioned on."""
-    event_position: str = "none"
+    event_position: str = "measured"
     """What each event conditions the positions on besides the force (:class:`faprodmp.
     ForceEventReplanner` ``condition_position``): ``"none"`` (the force only, as in the paper),
     ``"measured"`` (the measured position of the plug's tool frame at the event) or ``"commanded"``
-    (the current command, which the plan itself gives). The sixth validation chose ``"measured"``,
-    the eleventh (session 17, static friction) ``"none"`` (module docstring)."""
+    (the current command, which the plan itself gives)."""
     position_noise_m2: float = 4e-6
-    """Observation noise of that position, m² ((2 mm)², chosen by the sixth validation; unused with
-    ``event_position = "none"``)."""
+    """Observation noise of that position, m² ((2 mm)², chosen by the sixth validation)."""
     phase_stop_n: float = 5.0
     """Force scale of FA-ProDMP's phase stopping, N (:func:`faprodmp.phase_stop_rate`,
     :class:`.methods.ReplanPolicy`): the plan's clock slows to ``1 / (1 + (e / phase_stop_n)**2)``

@@ -47,10 +47,10 @@ VALIDATION_SEEDS = (1000, 1001, 1006, 1007)
 #: The tenth validation's further held-out seeds (experiment 2 only): 28 executions at the four seeds
 #: above could not tell a change of a few per cent from noise (hyper.py).
 TENTH_SEEDS = tuple(range(3000, 3024))
-#: The candidate the rule chose (hyper.py's table, eleventh validation): HYPER carries exactly these
+#: The candidate the rule chose (hyper.py's table, tenth validation): HYPER carries exactly these
 #: values (with :data:`_DEFAULTS` for the fields the candidate does not name).
-CHOSEN = ("δ 5 N, (2 N)², basis low-pass, phase stop 5 N, modes of the end pose, shortfall 1 mm, "
-          "events on the force alone, K 30")
+CHOSEN = ("δ 5 N, (2 N)², basis low-pass, measured position (2 mm)², phase stop 5 N, modes of the end pose, "
+          "shortfall 1 mm")
 HELDOUT_EXPERIMENTS = ("force", "position", "power_plug")
 #: Every candidate names every field it varies (``accumulate`` and ``align`` included), so that a
 #: candidate means the same setting whatever ``HYPER`` holds.
@@ -98,21 +98,10 @@ CANDIDATES = {"δ 5 N, (2 N)², basis low-pass": dict(delta_n=5.0, force_noise_n
               "shortfall 1 mm":
                   dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
                        event_position="measured", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose",
-                       phase_stop_m=0.001),
-              # eleventh validation (session 17): the scenes' friction became static (impratio 100)
-              "δ 5 N, (2 N)², basis low-pass, phase stop 5 N, modes of the end pose, shortfall 1 mm, "
-              "events on the force alone":
-                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
-                       event_position="none", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose",
-                       phase_stop_m=0.001),
-              "δ 5 N, (2 N)², basis low-pass, phase stop 5 N, modes of the end pose, shortfall 1 mm, "
-              "events on the force alone, K 30":
-                  dict(delta_n=5.0, force_noise_n2=4.0, force_lowpass="basis", accumulate=True, align="contact",
-                       event_position="none", position_noise_m2=4e-6, phase_stop_n=5.0, modes="end_pose",
-                       phase_stop_m=0.001, n_basis=30)}
+                       phase_stop_m=0.001)}
 #: Fields every candidate that does not name them takes (the paper's single-sample event).
 _DEFAULTS = dict(window_s=0.0, window_points=1, event_position="none", position_noise_m2=1e-6,
-                 phase_stop_n=0.0, modes="one", phase_stop_m=0.0, n_basis=20)
+                 phase_stop_n=0.0, modes="one", phase_stop_m=0.0)
 
 
 def _demos(experiment: str, seed: int, run_fn, target_fn):
