@@ -66,7 +66,7 @@ def add_socket_mount(spec: mujoco.MjSpec, horizontal: bool) -> tuple[mujoco.MjsB
 
 def build_rig(cfg: Config, *, horizontal: bool = False, plug: PlugParams = PlugParams(),
               socket: SocketParams = SocketParams(), timestep_s: float = sp.TIMESTEP_S,
-              n_sectors: int = sp.SOCKET_SECTORS, impratio: float = sp.IMPRATIO
+              n_sectors: int = sp.SOCKET_SECTORS, impratio: float | None = None
               ) -> tuple[mujoco.MjSpec, sp.PlugHandles, sp.SnapFitPhysics]:
     """The rig's MjSpec for configuration ``cfg`` (uses its stiffness level and groove layout;
     ``impratio``: MuJoCo's friction impedance ratio, :func:`~poempel_sim.snapfit_physics.configure_options`)."""
@@ -140,7 +140,7 @@ class InsertionTrace:
 def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = SPEED_M_S,
                   target_groove: int | None = None, hold_s: float = 0.05, settle_s: float = SETTLE_S,
                   plug: PlugParams = PlugParams(), socket: SocketParams = SocketParams(),
-                  timestep_s: float = sp.TIMESTEP_S, impratio: float = sp.IMPRATIO) -> InsertionTrace:
+                  timestep_s: float = sp.TIMESTEP_S, impratio: float | None = None) -> InsertionTrace:
     """Drive the plug in at ``speed_m_s`` until its crest reaches the target groove's depth (default:
     the configuration's target groove), hold ``hold_s``, release the drive and settle ``settle_s``.
     ``impratio``: MuJoCo's friction impedance ratio (:data:`poempel_sim.snapfit_physics.IMPRATIO`)."""

@@ -228,13 +228,16 @@ def snapfit_physics(level: int, plug: PlugParams = PlugParams(), socket: SocketP
         timestep_s=timestep_s, solref=(2 * timestep_s, 1.0), solimp=SOLIMP)
 
 
-def configure_options(spec: mujoco.MjSpec, timestep_s: float = TIMESTEP_S, impratio: float = IMPRATIO) -> None:
+def configure_options(spec: mujoco.MjSpec, timestep_s: float = TIMESTEP_S, impratio: float | None = None) -> None:
     """Set the global options the snap-fit physics is calibrated with: the timestep, the
     implicitfast integrator, elliptic friction cones and the Newton solver. The constraint Jacobian
     is stored sparse: the same equations (results agree to rounding), but with dozens of latch
     contacts on the 15-dof arm + plug the Newton step runs about 40 % faster than with MuJoCo's
     default (dense below 60 dofs). ``impratio`` is MuJoCo's ratio of frictional to normal
-    constraint impedance (see :data:`IMPRATIO`)."""
+    constraint impedance; None takes :data:`IMPRATIO` when called, so a diagnosis can set that
+    module constant before it builds scenes in its process (``docs/static_friction_check.py``; the
+    sweep's cache and the seeds' stamps do not record it)."""
+    impratio = IMPRATIO if impratio is None else impratio
     if not impratio >= 1.0:
         raise ValueError(f"impratio = {impratio} must be at least 1 (MuJoCo's default is 1)")
     spec.option.timestep = timestep_s

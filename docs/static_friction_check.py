@@ -1,0 +1,78 @@
+"""Run FA-ProDMP's rows of Table I with the scenes' friction impedance changed (diagnosis only).
+
+Every scene uses MuJoCo's default ``impratio`` of 1, whose friction creeps under a slow push
+(docs/simulation.md, "Rate dependence"). This script sets ``snapfit_physics.IMPRATIO`` in each of
+its processes before any scene is built, then runs the protocol of each row with FA-ProDMP alone,
+once per candidate setting (a JSON object of ``MethodHyperParams`` fields over ``HYPER``), with
+the same demonstrations and draws as ``poempel experiments --seed N`` would use. It writes nothing
+and caches nothing: the sweep's cache and the seeds' stamps do not record ``IMPRATIO``, so do not
+mix these runs with theirs. Session 17's eleventh validation under static friction
+(docs/experiments.md, "Static friction tried") was run this way, for example::
+
+    python docs/static_friction_check.py --impratio 100 --rows force --seeds 3000-3023 \\
+        --candidate '{"event_position": "none", "n_basis": 30}' --workers 2
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import multiprocessing as mp_ctx
+import time
+
+
+def _init(impratio: float) -> None:
+    from poempel_sim import snapfit_physics as sp
+    sp.IMPRATIO = impratio
+
+
+def _run(job: tuple) -> str:
+    row, seed, overrides = job
+    from poempel_sim.experiments import protocol
+    from poempel_sim.experiments.backends import resolve
+    from poempel_sim.experiments.hyper import HYPER
+    be = resolve("mujoco")
+    hp = dataclasses.replace(HYPER, **overrides)
+    t0 = time.perf_counter()
+    run = protocol.run_experiment(row, protocol.table_config(row), seed, be.run_fn, be.target_fn,
+                                  methods=("FA-ProDMP",), hp=hp)
+    rows = run.rows["FA-ProDMP"]
+    ok = sum(r["success"] for r in rows)
+    errs = [r["position_error_cm"] for r in rows if r["position_error_cm"] is not None]
+    mean = sum(errs) / len(errs) if errs else float("nan")
+    return (f"{row:10s} seed {seed}  {json.dumps(overrides):50s} FA-ProDMP {ok}/{len(rows)}, mean error "
+            f"{mean:.4f} cm, {run.extras['demos_discarded']} demonstrations discarded, "
+            f"{time.perf_counter() - t0:.0f} s")
+
+
+def main(argv=None) -> None:
+    from poempel_sim.experiments.protocol import EXPERIMENTS
+    from poempel_sim.experiments.seeds import parse_seeds
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--impratio", type=float, default=100.0, help="MuJoCo impratio of every scene (>= 1)")
+    ap.add_argument("--rows", default="force", help=f"comma-separated, of {', '.join(EXPERIMENTS[1:])}")
+    ap.add_argument("--seeds", default="1002", help="e.g. 1000,1001 or 3000-3023")
+    ap.add_argument("--candidate", action="append", default=None,
+                    help="JSON object of hyper-parameter overrides (repeatable; default: HYPER itself)")
+    ap.add_argument("--workers", type=int, default=1)
+    a = ap.parse_args(argv)
+    if not a.impratio >= 1.0:
+        raise SystemExit(f"--impratio {a.impratio} must be at least 1 (MuJoCo's default)")
+    rows = [r for r in a.rows.split(",") if r]
+    bad = [r for r in rows if r not in EXPERIMENTS[1:]]
+    if bad:
+        raise SystemExit(f"unknown row {bad[0]!r}; choose from {', '.join(EXPERIMENTS[1:])}")
+    try:
+        seeds = parse_seeds(a.seeds)
+        cands = [json.loads(c) for c in (a.candidate or ["{}"])]
+    except ValueError as e:
+        raise SystemExit(f"bad --seeds or --candidate: {e}") from None
+    jobs = [(r, s, c) for c in cands for r in rows for s in seeds]
+    ctx = mp_ctx.get_context("spawn")
+    with ctx.Pool(max(1, a.workers), initializer=_init, initargs=(a.impratio,)) as pool:
+        for k, line in enumerate(pool.imap(_run, jobs), 1):
+            print(f"[{k}/{len(jobs)}] impratio {a.impratio:g}  {line}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
