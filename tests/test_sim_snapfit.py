@@ -39,6 +39,15 @@ def test_bad_arguments_raise():
         ir.build_rig(Config(stiffness_level=7), impratio=0.5)
 
 
+def test_scenes_take_impratio_when_they_are_built(monkeypatch):
+    """configure_options reads snapfit_physics.IMPRATIO when called (docs/static_friction_check.py
+    sets it in its processes); an explicit argument wins."""
+    assert ir.build_rig(Config(stiffness_level=7))[0].option.impratio == sp.IMPRATIO == 1.0
+    monkeypatch.setattr(sp, "IMPRATIO", sp.IMPRATIO_RATE_INDEPENDENT)
+    assert ir.build_rig(Config(stiffness_level=7))[0].option.impratio == 100.0
+    assert ir.build_rig(Config(stiffness_level=7), impratio=3.0)[0].option.impratio == 3.0
+
+
 def test_seated_groove():
     cfg = Config(groove_layout=2, target_groove=3)
     assert sp.seated_groove(7.5e-3, cfg) == 1
