@@ -67,6 +67,12 @@ def main(argv=None) -> None:
         cands = [json.loads(c) for c in (a.candidate or ["{}"])]
     except ValueError as e:
         raise SystemExit(f"bad --seeds or --candidate: {e}") from None
+    from poempel_sim.experiments.hyper import MethodHyperParams
+    fields = {f.name for f in dataclasses.fields(MethodHyperParams)}
+    for c in cands:
+        unknown = sorted(set(c) - fields) if isinstance(c, dict) else ["(not a JSON object)"]
+        if unknown:
+            raise SystemExit(f"--candidate {json.dumps(c)}: unknown field {unknown[0]}; fields: {', '.join(sorted(fields))}")
     jobs = [(r, s, c) for c in cands for r in rows for s in seeds]
     ctx = mp_ctx.get_context("spawn")
     with ctx.Pool(max(1, a.workers), initializer=_init, initargs=(a.impratio,)) as pool:
