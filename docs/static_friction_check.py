@@ -1,4 +1,4 @@
-"""Run FA-ProDMP's rows of Table I with the scenes' friction impedance changed (diagnosis only).
+"""Run rows of Table I with the scenes' friction impedance changed (diagnosis only).
 
 Every scene uses MuJoCo's default ``impratio`` of 1, whose friction creeps under a slow push
 (docs/simulation.md, "Rate dependence"). This script sets ``snapfit_physics.IMPRATIO`` in each of
@@ -11,6 +11,13 @@ mix these runs with theirs. Session 17's eleventh validation under static fricti
 
     python docs/static_friction_check.py --impratio 100 --rows force --seeds 3000-3023 \\
         --candidate '{"event_position": "none", "n_basis": 30}' --workers 2
+
+``--every-method`` runs all five methods and prints experiment 2's error ratio as Table I
+computes it. Session 18's groove-fit diagnosis (docs/experiments.md, "Groove fit tried") ran it
+with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.py``::
+
+    python docs/static_friction_check.py --impratio 1 --rows force,replay --seeds 1002-1005 \\
+        --every-method --workers 2
 """
 from __future__ import annotations
 
@@ -27,22 +34,27 @@ def _init(impratio: float) -> None:
 
 
 def _run(job: tuple) -> str:
-    row, seed, overrides = job
+    row, seed, overrides, every_method = job
     from poempel_sim.experiments import protocol
     from poempel_sim.experiments.backends import resolve
     from poempel_sim.experiments.hyper import HYPER
     be = resolve("mujoco")
     hp = dataclasses.replace(HYPER, **overrides)
     t0 = time.perf_counter()
+    from poempel_sim.experiments.methods import METHODS
+    from poempel_sim.experiments.metrics import error_ratios
     run = protocol.run_experiment(row, protocol.table_config(row), seed, be.run_fn, be.target_fn,
-                                  methods=("FA-ProDMP",), hp=hp)
-    rows = run.rows["FA-ProDMP"]
-    ok = sum(r["success"] for r in rows)
-    errs = [r["position_error_cm"] for r in rows if r["position_error_cm"] is not None]
-    mean = sum(errs) / len(errs) if errs else float("nan")
-    return (f"{row:10s} seed {seed}  {json.dumps(overrides):50s} FA-ProDMP {ok}/{len(rows)}, mean error "
-            f"{mean:.4f} cm, {run.extras['demos_discarded']} demonstrations discarded, "
-            f"{time.perf_counter() - t0:.0f} s")
+                                  methods=METHODS if every_method else ("FA-ProDMP",), hp=hp)
+    cells, means = [], {}
+    for m, rows in run.rows.items():
+        errs = [r["position_error_cm"] for r in rows if r["position_error_cm"] is not None]
+        means[m] = sum(errs) / len(errs) if errs else float("nan")
+        cells.append(f"{m} {sum(r['success'] for r in rows)}/{len(rows)}, mean error {means[m]:.4f} cm")
+    if every_method:
+        ratio = error_ratios([means], "seed")
+        cells.append(f"error ratio {ratio['per_seed'][0]:.3f} (best baseline {ratio['best_baseline'][0]})" if ratio else "error ratio -")
+    return (f"{row:10s} seed {seed}  {json.dumps(overrides):50s} {'; '.join(cells)}; "
+            f"{run.extras.get('demos_discarded', 0)} demonstrations discarded, {time.perf_counter() - t0:.0f} s")
 
 
 def main(argv=None) -> None:
@@ -50,18 +62,20 @@ def main(argv=None) -> None:
     from poempel_sim.experiments.seeds import parse_seeds
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--impratio", type=float, default=100.0, help="MuJoCo impratio of every scene (>= 1)")
-    ap.add_argument("--rows", default="force", help=f"comma-separated, of {', '.join(EXPERIMENTS[1:])}")
+    ap.add_argument("--rows", default="force", help=f"comma-separated, of {', '.join(EXPERIMENTS)}")
     ap.add_argument("--seeds", default="1002", help="e.g. 1000,1001 or 3000-3023")
     ap.add_argument("--candidate", action="append", default=None,
                     help="JSON object of hyper-parameter overrides (repeatable; default: HYPER itself)")
+    ap.add_argument("--every-method", action="store_true",
+                    help="run all five methods and print the error ratio (default: FA-ProDMP alone)")
     ap.add_argument("--workers", type=int, default=1)
     a = ap.parse_args(argv)
     if not a.impratio >= 1.0:
         raise SystemExit(f"--impratio {a.impratio} must be at least 1 (MuJoCo's default)")
     rows = [r for r in a.rows.split(",") if r]
-    bad = [r for r in rows if r not in EXPERIMENTS[1:]]
+    bad = [r for r in rows if r not in EXPERIMENTS]
     if bad:
-        raise SystemExit(f"unknown row {bad[0]!r}; choose from {', '.join(EXPERIMENTS[1:])}")
+        raise SystemExit(f"unknown row {bad[0]!r}; choose from {', '.join(EXPERIMENTS)}")
     try:
         seeds = parse_seeds(a.seeds)
         cands = [json.loads(c) for c in (a.candidate or ["{}"])]
@@ -73,7 +87,7 @@ def main(argv=None) -> None:
         unknown = sorted(set(c) - fields) if isinstance(c, dict) else ["(not a JSON object)"]
         if unknown:
             raise SystemExit(f"--candidate {json.dumps(c)}: unknown field {unknown[0]}; fields: {', '.join(sorted(fields))}")
-    jobs = [(r, s, c) for c in cands for r in rows for s in seeds]
+    jobs = [(r, s, c, a.every_method) for c in cands for r in rows for s in seeds]
     ctx = mp_ctx.get_context("spawn")
     with ctx.Pool(max(1, a.workers), initializer=_init, initargs=(a.impratio,)) as pool:
         for k, line in enumerate(pool.imap(_run, jobs), 1):
