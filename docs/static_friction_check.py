@@ -12,8 +12,8 @@ mix these runs with theirs. Session 17's eleventh validation under static fricti
     python docs/static_friction_check.py --impratio 100 --rows force --seeds 3000-3023 \\
         --candidate '{"event_position": "none", "n_basis": 30}' --workers 2
 
-``--every-method`` runs all five methods and prints experiment 2's error ratio as Table I
-computes it. Session 18's groove-fit diagnosis (docs/experiments.md, "Groove fit tried") ran it
+``--every-method`` runs all five methods and prints the row's error ratio (FA-ProDMP's mean error
+over the best baseline's, ``metrics.error_ratios``). Session 18's groove-fit diagnosis (docs/experiments.md, "Groove fit tried") ran it
 with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.py``::
 
     python docs/static_friction_check.py --impratio 1 --rows force,replay --seeds 1002-1005 \\
@@ -38,18 +38,18 @@ def _run(job: tuple) -> str:
     from poempel_sim.experiments import protocol
     from poempel_sim.experiments.backends import resolve
     from poempel_sim.experiments.hyper import HYPER
+    from poempel_sim.experiments.methods import METHODS
+    from poempel_sim.experiments.metrics import error_ratios, summarize
     be = resolve("mujoco")
     hp = dataclasses.replace(HYPER, **overrides)
     t0 = time.perf_counter()
-    from poempel_sim.experiments.methods import METHODS
-    from poempel_sim.experiments.metrics import error_ratios
     run = protocol.run_experiment(row, protocol.table_config(row), seed, be.run_fn, be.target_fn,
                                   methods=METHODS if every_method else ("FA-ProDMP",), hp=hp)
     cells, means = [], {}
     for m, rows in run.rows.items():
-        errs = [r["position_error_cm"] for r in rows if r["position_error_cm"] is not None]
-        means[m] = sum(errs) / len(errs) if errs else float("nan")
-        cells.append(f"{m} {sum(r['success'] for r in rows)}/{len(rows)}, mean error {means[m]:.4f} cm")
+        sm = summarize(rows)
+        means[m] = sm["position_error_cm_mean"]
+        cells.append(f"{m} {sm['n_success']}/{sm['n']}, mean error {means[m]:.4f} cm")
     if every_method:
         ratio = error_ratios([means], "seed")
         cells.append(f"error ratio {ratio['per_seed'][0]:.3f} (best baseline {ratio['best_baseline'][0]})" if ratio else "error ratio -")
