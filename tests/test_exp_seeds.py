@@ -64,7 +64,10 @@ def test_the_summary_counts_and_ratios_by_hand():
     fa = S.summarize_seeds(tables)["experiments"]["force"]["methods"]["FA-ProDMP"]
     assert fa["seated_in_hold"] == [2, 0] and fa["total_in_hold"] == 2 and fa["seeds_all_but_one_before_hold"] == 0
     assert fa["seeds_all_but_one"] == 1
-    assert "| 2. Vertical force adaptation | 0.35 | 0.20–0.50 | 1/2 | CIC 1, DMP 1 | – |" in md
+    # over both seeds: FA 0.04 cm against DMP's (0.10 + 0.20) / 2 = 0.15 cm (CIC: 0.21 cm)
+    assert s["experiments"]["force"]["pooled_ratio"]["best_baseline"] == "DMP"
+    assert s["experiments"]["force"]["pooled_ratio"]["ratio"] == pytest.approx(0.04 / 0.15)
+    assert "| 2. Vertical force adaptation | 0.35 | 0.20–0.50 | 1/2 | CIC 1, DMP 1 | – | 0.27 (DMP) |" in md
     # the replay bound: CIC's draws of the test setup's own demonstrations over the best baseline
     own = {"config": "FA0077", "drawn_demo_config": "FA0077"}
     other = {"config": "FA0077", "drawn_demo_config": "3A0077"}

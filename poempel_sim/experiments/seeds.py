@@ -133,7 +133,10 @@ def run_seeds(config: str, out_dir, model: str, seeds, n_exec: int = 7, n_demos:
 def summarize_seeds(tables: dict, executions: dict | None = None) -> dict:
     """The summary of ``tables`` (seed → the ``table1.json`` of that seed), as written to
     ``seeds_summary.json``: per experiment, per method and seed the successes and mean error, and
-    per seed FA-ProDMP's error ratio to the best baseline.
+    per seed FA-ProDMP's error ratio to the best baseline. ``pooled_ratio`` is the same ratio of the
+    methods' mean errors over all seeds (every seed has the same number of executions, so this is
+    the mean over every execution): the best baseline is then one method for all seeds, not the
+    luckiest at each.
 
     With ``executions`` (seed → experiment → the ``rows`` of its ``<experiment>_executions.json``)
     it adds, per seed, the **replay bound**: the mean error of CIC's executions that replayed a
@@ -166,6 +169,8 @@ def summarize_seeds(tables: dict, executions: dict | None = None) -> dict:
                              "seed")
         if ratio is not None:
             entry["ratio"] = ratio
+            pooled = error_ratios([{m: rows[m]["position_error_cm_mean"] for m in rows}], "pool")
+            entry["pooled_ratio"] = {"ratio": pooled["per_pool"][0], "best_baseline": pooled["best_baseline"][0]}
             if executions is not None:
                 entry["replay_bound"] = _replay_bound([executions[s].get(e, {}).get("CIC", []) for s in seeds],
                                                       [rows[b]["position_error_cm"][i]
@@ -210,8 +215,8 @@ def render_summary(summary: dict) -> str:
     lines += ["", f"FA-ProDMP's mean position error over the best baseline's (the lowest of "
               f"{', '.join(BASELINES)} at that seed):", "",
               f"| Experiment | median | range | seeds at most {bar_text()} | best baseline (seeds) "
-              "| replay bound: median, seeds at most the bar |",
-              "|---|---|---|---|---|---|"]
+              "| replay bound: median, seeds at most the bar | over all seeds' executions |",
+              "|---|---|---|---|---|---|---|"]
     for e in summary["experiments"].values():
         r = e.get("ratio")
         if r is None:
@@ -219,10 +224,14 @@ def render_summary(summary: dict) -> str:
         rb = e.get("replay_bound")
         bound = "–" if not rb or rb["median"] is None else \
             f"{rb['median']:.2f}, {rb['seeds_at_most_bar']}/{rb['seeds']}"
-        lines.append(f"| {e['title']} | " + " | ".join(ratio_cells(r, "seed")) + f" | {bound} |")
+        pr = e["pooled_ratio"]
+        lines.append(f"| {e['title']} | " + " | ".join(ratio_cells(r, "seed")) + f" | {bound} | "
+                     f"{pr['ratio']:.2f} ({pr['best_baseline']}) |")
     lines += ["", "The replay bound is the mean error of CIC's executions that replayed a demonstration of their "
               "own test setup, over the best baseline's: about what a method would reach that seats every "
-              "execution where its teacher's demonstration left the plug (over the seeds at which CIC drew one)."]
+              "execution where its teacher's demonstration left the plug (over the seeds at which CIC drew one). "
+              "The last column is FA-ProDMP's mean error over every execution at these seeds, over the lowest "
+              "such mean of a baseline (named)."]
     return "\n".join(lines) + "\n"
 
 
