@@ -34,12 +34,17 @@ def _run(seed: int) -> str:
     for m, rows in run.rows.items():
         final_m = {t["index"]: np.array(t["pos"][-1]) for t in run.traces[m]}
         kept = [r for r in rows if r["position_error_cm"] is not None and r["index"] in final_m]
+        if not kept:
+            continue  # every execution diverged: no error to average (error_ratios leaves it out)
         nominal[m] = float(np.mean([r["position_error_cm"] for r in kept]))
         teacher[m] = float(np.mean([np.linalg.norm(final_m[r["index"]] - teacher_m[r["config"]]) * 100.0
                                     for r in kept]))
     cells = []
     for label, errs in (("to the groove depth", nominal), ("to the teacher's seat", teacher)):
         ratio = error_ratios([errs], "seed")
+        if ratio is None:
+            cells.append(f"{label}: no ratio (FA-ProDMP or every baseline diverged)")
+            continue
         cells.append(f"{label}: FA-ProDMP {errs['FA-ProDMP']:.4f} cm, best baseline "
                      f"{ratio['best_baseline'][0]} {errs[ratio['best_baseline'][0]]:.4f} cm, "
                      f"ratio {ratio['per_seed'][0]:.3f}")
