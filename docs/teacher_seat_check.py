@@ -13,8 +13,9 @@ tried")::
 
 With ``--figure PATH`` it also draws where every execution's plug ends along the socket axis,
 relative to the nominal seat, per method and with the teacher's demonstrations of the test setup,
-over the groove's free play and its seated window (PNG, written atomically). Session 19 drew
-``docs/img/experiments_rest_positions.png`` at Table I's seeds::
+over the groove's free play and its seated window (PNG, written atomically), and prints where
+the plugs of each method end. Session 19 drew ``docs/img/experiments_rest_positions.png`` at
+Table I's seeds and ``experiments_rest_positions_2000.png`` at 2000-2023::
 
     python docs/teacher_seat_check.py --seeds 0-2 --workers 2 --figure docs/img/experiments_rest_positions.png
 """
@@ -68,17 +69,25 @@ def _run(seed: int) -> tuple[str, dict]:
     return f"seed {seed}: " + "; ".join(cells), rest
 
 
+def _pooled(rest_by_seed: dict, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """Final positions along the axis (mm) and successes of ``method`` over all seeds."""
+    pts = [p for rest in rest_by_seed.values() for p in rest.get(method, [])]
+    return np.array([y for y, _ in pts], float), np.array([ok for _, ok in pts], bool)
+
+
 def rest_summary(rest_by_seed: dict) -> list:
-    """One line per method (and the teacher): how many plugs seated, and where the seated ones rest
-    along the socket axis, mm from the nominal seat (all seeds pooled)."""
+    """One line per method (and the teacher): how many plugs seated, where the seated ones rest
+    along the socket axis and where the others end, mm from the nominal seat (all seeds pooled)."""
     lines = []
     for m in next(iter(rest_by_seed.values())):
-        pts = [p for rest in rest_by_seed.values() for p in rest.get(m, [])]
-        seated = np.array([y for y, ok in pts if ok])
-        line = f"{m}: seated {len(seated)}/{len(pts)}"
+        y, ok = _pooled(rest_by_seed, m)
+        seated = y[ok]
+        line = f"{m}: seated {len(seated)}/{len(y)}"
         if len(seated):
             line += (f", resting {seated.min():+.3f} to {seated.max():+.3f} mm from the seat "
                      f"(mean |offset| {np.mean(np.abs(seated)):.3f} mm)")
+        if not ok.all():
+            line += f"; the others end {y[~ok].min():+.3f} to {y[~ok].max():+.3f} mm from it"
         lines.append(line)
     return lines
 
@@ -103,14 +112,12 @@ def draw_rest_positions(rest_by_seed: dict, path) -> None:
     ax.axhline(0.0, color="k", lw=0.8)
     rng = np.random.default_rng(0)  # horizontal jitter of the markers only
     for i, m in enumerate(labels):
-        pts = [p for rest in rest_by_seed.values() for p in rest.get(m, [])]
-        if not pts:
+        y, ok = _pooled(rest_by_seed, m)
+        if not len(y):
             continue
-        y = np.array([p[0] for p in pts])
-        ok = np.array([p[1] for p in pts])
         x = i + rng.uniform(-0.18, 0.18, len(y))
-        ax.scatter(x[ok], y[ok], s=14, color="tab:blue", label="seated" if i == 0 else None)
-        ax.scatter(x[~ok], y[~ok], s=14, marker="x", color="tab:red", label="not seated" if i == 0 else None)
+        ax.scatter(x[ok], y[ok], s=14, color="tab:blue")
+        ax.scatter(x[~ok], y[~ok], s=14, marker="x", color="tab:red")
         text = f"seated {ok.sum()}/{len(y)}"
         if ok.any():
             text += f"\nmean |offset|\n{np.mean(np.abs(y[ok])):.2f} mm"
@@ -118,9 +125,13 @@ def draw_rest_positions(rest_by_seed: dict, path) -> None:
     ax.set_xticks(range(len(labels)), [("teacher\n(test setup)" if m == "teacher" else m) for m in labels])
     ax.set_ylim(-2.6, 1.6)
     ax.set_ylabel("final plug position from the nominal seat [mm]\n(positive: deeper)")
-    seeds = ", ".join(str(s) for s in rest_by_seed)
-    ax.set_title(f"Experiment 2: where each execution's plug ends (seeds {seeds}; |offset|: seated plugs)",
+    seeds = list(rest_by_seed)
+    span = (f"{seeds[0]}–{seeds[-1]}" if len(seeds) > 2 and seeds == list(range(seeds[0], seeds[-1] + 1))
+            else ", ".join(str(s) for s in seeds))
+    ax.set_title(f"Experiment 2: where each execution's plug ends (seeds {span}; |offset|: seated plugs)",
                  fontsize=10)
+    ax.scatter([], [], s=14, color="tab:blue", label="seated")
+    ax.scatter([], [], s=14, marker="x", color="tab:red", label="not seated")
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     savefig_atomic(fig, path, dpi=120)
