@@ -7,13 +7,13 @@ once per candidate setting (a JSON object of ``MethodHyperParams`` fields over `
 the same demonstrations and draws as ``poempel experiments --seed N`` would use. It writes nothing
 and caches nothing: the sweep's cache and the seeds' stamps do not record ``IMPRATIO``, so do not
 mix these runs with theirs. Session 17's eleventh validation under static friction
-(docs/experiments.md, "Static friction tried") was run this way, for example::
+(docs/diagnosis.md, "Static friction tried") was run this way, for example::
 
     python docs/static_friction_check.py --impratio 100 --rows force --seeds 3000-3023 \\
         --candidate '{"event_position": "none", "n_basis": 30}' --workers 2
 
 ``--every-method`` runs all five methods and prints the row's error ratio (FA-ProDMP's mean error
-over the best baseline's, ``metrics.error_ratios``). Session 18's groove-fit diagnosis (docs/experiments.md, "Groove fit tried") ran it
+over the best baseline's, ``metrics.error_ratios``). Session 18's groove-fit diagnosis (docs/diagnosis.md, "Groove fit tried") ran it
 with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.py``::
 
     python docs/static_friction_check.py --impratio 1 --rows force,replay --seeds 1002-1005 \\

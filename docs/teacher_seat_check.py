@@ -6,7 +6,7 @@ operator's demonstrations end 0.17-0.35 mm short of the groove depth (seeds 1002
 runs experiment 2 as ``poempel experiments --seed N`` does (same demonstrations and draws, all five
 methods) and prints each method's mean error twice: to the nominal pose, as the table does, and to
 the mean final plug position of the test setup's own demonstrations. It caches nothing.
-Session 18 ran it at seeds 0, 1002-1005 and 1008-1013 (docs/experiments.md, "Groove fit
+Session 18 ran it at seeds 0, 1002-1005 and 1008-1013 (docs/diagnosis.md, "Groove fit
 tried")::
 
     python docs/teacher_seat_check.py --seeds 0,1002-1005,1008-1013 --workers 2

@@ -9,7 +9,7 @@ crest rests and how far the pads are still pressed in. It does this for the part
 land and for a 0.05 mm land, a 45° V that stops the crest 0.025 mm short of free. The CAD refuses
 a groove without free play, so this script bypasses that check and centres the V's land on the
 groove depth, in its own process only. It writes nothing.
-Session 19 ran it (docs/experiments.md, "A preloaded V groove")::
+Session 19 ran it (docs/diagnosis.md, "A preloaded V groove")::
 
     python docs/v_groove_check.py
 """

@@ -62,7 +62,7 @@ TIMESTEP_S = 1e-3
 IMPRATIO = 1.0
 #: The impratio at which the rig's peaks stop depending on speed: within 0.3 % of W from
 #: 0.05 to 1 mm/s and 2-3 % above it at 5 mm/s, at levels 3, 7, B and F. The scenes do not use
-#: it yet: with it every experiment has to be measured again (docs/experiments.md, "Friction").
+#: it yet: with it every experiment has to be measured again (docs/diagnosis.md, "Static friction tried").
 IMPRATIO_RATE_INDEPENDENT = 100.0
 #: Number of latch pads around the ridge.
 N_LATCHES = 8

@@ -262,7 +262,7 @@ class MethodHyperParams:
     demonstration piecewise linearly so that its first contact falls on the mean contact time;
     ``"duration"`` normalises each demonstration's duration only (the paper's phase); ``"time"`` and
     ``"setup_time"`` keep real time (see :func:`.methods.training_set`; tried on experiment 3 in
-    session 5 on a diagnosis seed, not adopted: docs/experiments.md)."""
+    session 5 on a diagnosis seed, not adopted: docs/diagnosis.md)."""
     position_floor_m2: float = 1e-8
     """Covariance floor of positions, m² ((0.1 mm)²)."""
     force_floor_n2: float = 1e-2

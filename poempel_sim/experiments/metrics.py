@@ -37,7 +37,7 @@ class ExecutionMetrics:
     clicked_in_hold : bool or None
         The target groove's first click came after the plan had ended, while its last command was
         held (``settle_s``): the plug got there with the command standing still, which in this
-        simulation is mostly friction creep over the last ridge (docs/experiments.md). None when
+        simulation is mostly friction creep over the last ridge (docs/diagnosis.md). None when
         the policy does not say when its plan ends (a user's method).
     """
 
