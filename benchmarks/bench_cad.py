@@ -5,7 +5,9 @@ CPU (manifold3d has no Python switch for its thread pool; the affinity mask limi
 OMP/TBB variables are set before import for builds that honour them) and prints the median and
 spread of
 
-* geometry: every registered part's manifold, evaluated (the 1 s target),
+* geometry: every registered part's manifold, evaluated (the 1 s target), and the same with every
+  grid plate extruding its own label-free body (the reference measured in the same run; the four
+  plates share one, ``grid.plate_body``),
 * geometry of plug + socket alone,
 * the full build as ``poempel cad`` runs it minus writing: geometry + all checks + insertion sweep,
 * writing the files (STL, JSON, assembly steps; atomic).
@@ -50,7 +52,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
 
-    from poempel_cad import build
+    from poempel_cad import build, grid
     from poempel_cad.config import decode
 
     cfg = decode(args.config)
@@ -58,22 +60,36 @@ def main() -> None:
     names = build.resolve_parts(None, cfg)
 
     def geometry(parts):
+        grid.plate_body.cache_clear()              # each run builds as a fresh `poempel cad` does
         for n in parts:
             specs[n].build(cfg).num_tri()          # num_tri forces manifold3d's lazy evaluation
 
     geometry(names)                                # warm-up (imports, caches)
     print(f"POEMPEL CAD benchmark, configuration {cfg.code}, {len(names)} parts, one core "
           f"(affinity {sorted(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else 'n/a'})")
-    _report("geometry, all parts", _timeit(lambda: geometry(names), args.repeats), TARGET_S)
+    shared = _timeit(lambda: geometry(names), args.repeats)
+    _report("geometry, all parts", shared, TARGET_S)
+
+    def geometry_unshared(parts):                  # the reference: every plate extrudes its own body
+        for n in parts:
+            grid.plate_body.cache_clear()
+            specs[n].build(cfg).num_tri()
+
+    unshared = _timeit(lambda: geometry_unshared(names), args.repeats)
+    _report("  reference: plates not sharing their body", unshared, TARGET_S)
+    print(f"{'  shared plate body, speed-up':<46} {statistics.median(unshared) / statistics.median(shared):5.2f} ×")
     _report("geometry, plug + socket", _timeit(lambda: geometry(["plug", "socket"]), args.repeats), TARGET_S)
     for n in names:
         _report(f"  geometry, {n}", _timeit(lambda n=n: geometry([n]), args.repeats))
     reps = max(1, min(args.repeats, 3))
     results = []
-    _report("build + checks + sweep, plug + socket",
-            _timeit(lambda: results.append(build.build_config(cfg, ["plug", "socket"])), reps), TARGET_S)
-    _report("build + checks + sweep, all parts",
-            _timeit(lambda: results.append(build.build_config(cfg)), reps), TARGET_S)
+
+    def build_fresh(parts=None):
+        grid.plate_body.cache_clear()
+        results.append(build.build_config(cfg, parts))
+
+    _report("build + checks + sweep, plug + socket", _timeit(lambda: build_fresh(["plug", "socket"]), reps), TARGET_S)
+    _report("build + checks + sweep, all parts", _timeit(build_fresh, reps), TARGET_S)
     full = results[-1]
     with tempfile.TemporaryDirectory() as tmp:
         _report("writing the files (STL + JSON + assembly.md)",

@@ -11,6 +11,7 @@ Everything is built as 2-D cross-sections and extruded once (REFERENCE §7: 185 
 """
 from __future__ import annotations
 
+import functools
 import math
 
 from manifold3d import CrossSection, Manifold, OpType
@@ -113,11 +114,21 @@ def labels_section(g: GridParams, px: int, py: int) -> CrossSection:
     return CrossSection.batch_boolean(cs, OpType.Add)
 
 
+@functools.lru_cache(maxsize=4)
+def plate_body(g: GridParams = GridParams()) -> Manifold:
+    """The plate without its labels, extruded, in the plate frame, mm.
+
+    The four plates differ only in their labels, so they share this body: extruding the section
+    with the holes of its 64 positions is about 40 % of a plate's build, and a configuration builds four plates.
+    A manifold is immutable, so sharing it is safe; ``plate_body.cache_clear()`` forgets it."""
+    return Manifold.extrude(plate_section(g), g.plate_thickness_mm)
+
+
 def plate(px: int, py: int, g: GridParams = GridParams()) -> Manifold:
     """Grid plate (px, py) in its plate frame, mm."""
     if px not in range(N_PLATES_PER_AXIS) or py not in range(N_PLATES_PER_AXIS):
         raise ValueError(f"plate index ({px}, {py}) is out of range; allowed 0–{N_PLATES_PER_AXIS - 1} each")
-    body = Manifold.extrude(plate_section(g), g.plate_thickness_mm)
+    body = plate_body(g)
     cutter = marks.deboss_cutter(labels_section(g, px, py), g.label_depth_mm).translate(
         (0.0, 0.0, g.plate_thickness_mm))
     return body - cutter

@@ -60,3 +60,15 @@ def test_foot_is_a_closed_solid_of_revolution():
     f = grid.foot()
     assert f.status().name == "NoError" and f.genus() == 0
     assert f.bounding_box()[5] == pytest.approx(19.0)
+
+
+def test_plates_sharing_their_body_are_the_plates_built_alone():
+    """The four plates share one label-free body (``grid.plate_body``); a plate built after the
+    others is the mesh it would be if it had extruded its own, to the vertex."""
+    grid.plate(0, 0).num_tri()
+    shared = grid.plate(1, 1).to_mesh()
+    grid.plate_body.cache_clear()
+    alone = grid.plate(1, 1).to_mesh()
+    assert np.array_equal(shared.vert_properties, alone.vert_properties)
+    assert np.array_equal(shared.tri_verts, alone.tri_verts)
+    assert grid.plate_body(GridParams()) is grid.plate_body(GridParams())  # equal params, one body
