@@ -119,8 +119,9 @@ def plate_body(g: GridParams = GridParams()) -> Manifold:
     """The plate without its labels, extruded, in the plate frame, mm.
 
     The four plates differ only in their labels, so they share this body: extruding the section
-    with the holes of its 64 positions is about 40 % of a plate's build, and a configuration builds four plates.
-    A manifold is immutable, so sharing it is safe; ``plate_body.cache_clear()`` forgets it."""
+    with the holes of its 64 positions is about 40 % of a plate's build, and a configuration builds
+    four plates. A manifold is immutable, so sharing it is safe; ``plate_body.cache_clear()``
+    forgets it."""
     return Manifold.extrude(plate_section(g), g.plate_thickness_mm)
 
 
