@@ -134,7 +134,7 @@ def test_experiments_cli_says_in_one_line_when_demonstrations_fail(tmp_path):
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text)
     r = CliRunner().invoke(main, ["experiments", "--model", "toy1d", "--out", str(tmp_path), "--executions", "1",
-                                  "--demos", "2", "--quiet"])
+                                  "--demos", "2", "--quiet", "--rows", "replay,force"])
     assert r.exit_code == 1, r.output
     line = r.output.strip()
     assert "\n" not in line and "FA0077" in line and "--model mujoco" in line
@@ -166,6 +166,23 @@ def test_evaluate_says_when_the_cache_holds_only_other_versions(tmp_path):
     assert second.exit_code == 0, second.output
     assert "0 from the cache (the cache's 1 other folder(s) hold results of other settings or code, not used)" \
         in second.output
+
+
+def test_the_1d_model_leaves_out_by_default_the_rows_it_cannot_run():
+    """`poempel experiments --model toy1d` runs replay and position and says why the others are
+    empty; the force row's firm plug is one the 1-D model cannot teach (the test above)."""
+    from poempel_sim.experiments.cli import _parse_rows, _row_notes
+    assert _parse_rows(None, "toy1d") == ("replay", "position")
+    assert _parse_rows(None, "mujoco") == ("replay", "force", "position", "power_plug")
+    assert _parse_rows("force", "toy1d") == ("force",)
+    assert _row_notes(("replay", "position"), "toy1d") == {
+        "force": "not run on model toy1d: it cannot teach the firm plug; --rows force tries",
+        "power_plug": "needs the MuJoCo scene (model toy1d)"}
+    assert _row_notes(("replay",), "toy1d") == {
+        "force": "not run (--rows)", "position": "not run (--rows)",
+        "power_plug": "needs the MuJoCo scene (model toy1d)"}
+    assert _row_notes(("replay",), "mujoco") == {e: "not run (--rows)" for e in ("force", "position", "power_plug")}
+    assert _row_notes(_parse_rows(None, "mujoco"), "mujoco") == {}
 
 
 def test_the_report_counts_the_seats_that_clicked_during_the_hold(tmp_path):

@@ -9,12 +9,22 @@ from poempel_cad.cli import OUTPUT_DIR
 from poempel_sim.progress import Progress
 
 
+#: Rows a model other than the MuJoCo scene leaves out unless ``--rows`` names them, and why.
+#: The 1-D model cannot teach the firm plug (level F) of Table I's force row: its ridge jumps past
+#: the target groove, so the operator never seats it (docs/experiments.md, "The quick 1-D model").
+SCENE_ONLY_BY_DEFAULT = {
+    "force": "not run on model {model}: it cannot teach the firm plug; --rows force tries",
+    "power_plug": "needs the MuJoCo scene (model {model})",
+}
+
+
 def _parse_rows(text: str | None, model_name: str) -> tuple:
-    """The experiments to run: ``None`` is every row the model can run (the power plug needs the
-    MuJoCo scene); otherwise a comma-separated subset of :data:`.protocol.EXPERIMENTS`."""
+    """The experiments to run: ``None`` is every row the model can run (on the 1-D model not the
+    force row, whose firm plug it cannot teach, nor the power plug, which needs the MuJoCo
+    scene); otherwise a comma-separated subset of :data:`.protocol.EXPERIMENTS`."""
     from .protocol import EXPERIMENTS
     if text is None:
-        return tuple(e for e in EXPERIMENTS if e != "power_plug" or model_name == "mujoco")
+        return tuple(e for e in EXPERIMENTS if model_name == "mujoco" or e not in SCENE_ONLY_BY_DEFAULT)
     rows = [r.strip() for r in text.split(",") if r.strip()]
     bad = [r for r in rows if r not in EXPERIMENTS]
     if not rows or bad:
@@ -22,6 +32,19 @@ def _parse_rows(text: str | None, model_name: str) -> tuple:
     if "power_plug" in rows and model_name != "mujoco":
         raise ValueError(f"the power_plug row needs the MuJoCo scene, not model {model_name}; use --model mujoco")
     return tuple(e for e in EXPERIMENTS if e in rows)
+
+
+def _row_notes(todo: tuple, model_name: str) -> dict:
+    """Why each row of Table I outside ``todo`` is empty: left out by ``--rows``, or, on a model
+    other than the scene, one it cannot run (the power plug) or leaves out by default (the force
+    row)."""
+    from .protocol import EXPERIMENTS
+    notes = {e: "not run (--rows)" for e in EXPERIMENTS if e not in todo}
+    if model_name != "mujoco":
+        defaulted = tuple(todo) == _parse_rows(None, model_name)
+        notes.update({e: why.format(model=model_name) for e, why in SCENE_ONLY_BY_DEFAULT.items()
+                      if e not in todo and (e == "power_plug" or defaulted)})
+    return notes
 
 
 def _experiments_impl(config: str, out: str, model: str, seed: int, n_exec: int, n_demos: int,
@@ -87,9 +110,7 @@ def _run_and_write(base: str, be, out_dir: Path, seed: int, n_exec: int, n_demos
                        for e in todo}}
     if contenders:
         meta["contenders"] = [c.name for c in contenders]
-    notes = {e: "not run (--rows)" for e in protocol.EXPERIMENTS if e not in todo}
-    if "power_plug" not in todo and be.name != "mujoco":
-        notes["power_plug"] = f"needs the MuJoCo scene (model {be.name})"
+    notes = _row_notes(todo, be.name)
     paths = write_table1(summaries, out_dir, meta, methods=methods, notes=notes)
     paths["details"] = write_details(summaries, runs, out_dir / "table1_details.md", methods)
     if "force" in runs:
@@ -153,7 +174,7 @@ def write_details(summaries: dict, runs: dict, path, methods=None) -> Path:
 @click.option("--demos", "n_demos", default=7, show_default=True, type=click.IntRange(2))
 @click.option("--rows", default=None, metavar="LIST",
               help="Comma-separated experiments to run (replay,force,position,power_plug); default every "
-                   "row the model can run.")
+                   "row the model can run (on toy1d: replay,position).")
 @click.option("--method", "method_specs", multiple=True, metavar="NAME=MODULE:FUNCTION",
               help="Add your own method as a column: FUNCTION(demos) returns draw(rng) -> policy "
                    "(MODULE may be a path/file.py; see docs/experiments.md). Repeatable.")
