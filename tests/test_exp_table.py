@@ -111,6 +111,22 @@ def test_a_failed_staged_run_leaves_the_earlier_files(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["table1.md"]
 
 
+def test_a_failed_staged_run_into_a_new_folder_leaves_no_folder(tmp_path):
+    """A run that fails before publishing leaves no empty output folders it made itself, but keeps
+    folders that were there before it or that something else filled meanwhile."""
+    out = tmp_path / "results" / "experiments"
+    with pytest.raises(RuntimeError):
+        with staged_directory(out) as stage:
+            (stage / "table1.md").write_text("half\n")
+            raise RuntimeError("demonstrations failed")
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(RuntimeError):
+        with staged_directory(out) as stage:
+            (tmp_path / "results" / "theirs.txt").write_text("someone else's\n")
+            raise RuntimeError("demonstrations failed")
+    assert _files(tmp_path) == {"results/theirs.txt": "someone else's\n"}
+
+
 @pytest.mark.parametrize("ramp_s, in_hold", [(4.0, False), (0.1, True)])
 def test_a_click_after_the_plan_has_ended_is_counted_as_seated_in_the_hold(ramp_s, in_hold):
     """On the toy socket the plug lags its command. A plan that ramps to 4 mm past the target

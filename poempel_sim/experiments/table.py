@@ -39,15 +39,25 @@ def staged_directory(out_dir: str | os.PathLike):
     of an earlier run (demonstrations of another seed) do not linger among the new ones. Other files
     in ``out_dir`` are left alone. When the block raises, the staging folder is removed and
     ``out_dir`` keeps the earlier run's complete set: a failed or interrupted run never leaves a
-    table beside figures or demonstrations of another run.
+    table beside figures or demonstrations of another run, and the folders this call created for
+    ``out_dir`` are removed again if they are empty.
     """
     out = Path(out_dir)
+    created = [d for d in (out, *out.parents) if not d.exists()]  # deepest first
     out.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
         yield stage
         for item in sorted(stage.iterdir()):
             replace_tree(item, out / item.name)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        for d in created:
+            try:
+                d.rmdir()  # only if empty: never what another process put there meanwhile
+            except OSError:
+                break
+        raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
