@@ -46,20 +46,19 @@ def staged_directory(out_dir: str | os.PathLike):
     created = [d for d in (out, *out.parents) if not d.exists()]  # deepest first
     out.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    published = False
     try:
         yield stage
         for item in sorted(stage.iterdir()):
             replace_tree(item, out / item.name)
-    except BaseException:
+        published = True
+    finally:
         shutil.rmtree(stage, ignore_errors=True)
-        for d in created:
+        for d in created if not published else ():
             try:
                 d.rmdir()  # only if empty: never what another process put there meanwhile
             except OSError:
                 break
-        raise
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
 
 
 def table_rows(summaries: dict, experiments=EXPERIMENTS, methods=METHODS, notes: dict | None = None) -> list:
