@@ -22,6 +22,8 @@ import numpy as np
 from .basis import boundary_terms
 from .faprodmp import FAProDMP
 
+_add_reduce = np.add.reduce
+
 
 @dataclass(frozen=True)
 class ReplanEvent:
@@ -259,19 +261,21 @@ class ForceEventReplanner:
             k = 0
         elif k > self._last:
             k = self._last
+        dev = self._dev
         if self._a < 1.0:
             if self._f is None:
                 self._f = np.array(f_measured, dtype=float)
-            else:
-                self._f += self._a * (f_measured - self._f)
+            else:  # f += a (f_measured - f), in place
+                np.subtract(f_measured, self._f, out=dev)
+                dev *= self._a
+                self._f += dev
             f_measured = self._f
         self.force_seen = f_measured
         if self._f_seen is not None:
             self._f_seen[k] = f_measured
-        dev = self._dev
         np.subtract(self.forces[k], f_measured, out=dev)
         np.abs(dev, out=dev)
-        total = dev.sum()
+        total = _add_reduce(dev)  # dev.sum() without the method's wrapper
         if self.record:
             self.history.append((t, self.forces[k].copy(), np.array(f_measured, dtype=float)))
         fired = False

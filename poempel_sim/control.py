@@ -210,12 +210,13 @@ class CartesianImpedance:
         # when the arm is the whole model the Jacobian is used as is
         self._J_is_jac = nv == 7 and isinstance(self._dof, slice) and self._dof.start == 0
         self._JJt = np.zeros((6, 6))
+        self._JT = (self._jac if self._J_is_jac else self._J).T  # a view, bound once
         self._eye_lam = self.lam2 * np.eye(6)
         self._quat = np.zeros(4)
         self._qinv = np.zeros(4)
         self._qerr = np.zeros(4)
         self._e = np.zeros(6)
-        self._e_rot = self._e[3:]
+        self._e_pos, self._e_rot = self._e[:3], self._e[3:]
         self._tmp7 = np.zeros(7)
         self._data = None
         self._v = np.zeros(6)
@@ -289,7 +290,7 @@ class CartesianImpedance:
 
         # pose error, negated: -e = [x_d - x; -rotvec(q q_d^-1)] = [x_d - x; rotvec(q_d q^-1)]
         e = self._e
-        np.subtract(x_d_pos, self._v_xpos, out=e[:3])
+        np.subtract(x_d_pos, self._v_xpos, out=self._e_pos)
         quat, qinv = self._quat, self._qinv
         mujoco.mju_mat2Quat(quat, self._v_xmat)
         mujoco.mju_negQuat(qinv, quat)
@@ -311,7 +312,7 @@ class CartesianImpedance:
         tau0 *= self.k_null
         np.multiply(qd, self.d_null, out=self._tmp7)
         tau0 -= self._tmp7
-        np.dot(J, J.T, out=self._JJt)
+        np.dot(J, self._JT, out=self._JJt)
         self._JJt += self._eye_lam
         mujoco.mju_cholFactor(self._JJt, 0.0)
         np.dot(J, tau0, out=self._y)

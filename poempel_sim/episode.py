@@ -261,6 +261,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     wrench = np.zeros(6)
     obs = Observation(0.0, 0, x_pos.copy(), _quat_of_mat(x_mat, np.zeros(4)), np.zeros(3), wrench,
                       cmd_p, cmd_q)
+    warnings, qpos, qvel = data.warning.number, data.qpos, data.qvel  # views into data
     peak_force = 0.0
     max_pen = 0.0
     wall0 = time.perf_counter()
@@ -300,7 +301,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
                 mujoco.mj_step(model, data)
         steps += 1
         # 3. divergence
-        reason = _divergence(model, data)
+        reason = _divergence(warnings, qpos, qvel)
         if data.ncon:
             pen = -float(np.min(data.contact.dist[:data.ncon]))
             if pen > max_pen:
@@ -322,7 +323,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         if f > peak_force:
             peak_force = f
         depth = _depth(x_pos, s_pos, s_mat)
-        g = detector.update(data.time, data.qpos[cs.latch_qadr], depth)
+        g = detector.update(data.time, qpos[cs.latch_qadr], depth)
         if g is not None:
             clicks.append(ClickEvent(float(data.time), int(g)))
         if k % record_every == 0:
@@ -398,12 +399,15 @@ def _depth(pos, s_pos, s_mat) -> float:
     return -float((pos[0] - s_pos[0]) * s_mat[2] + (pos[1] - s_pos[1]) * s_mat[5] + (pos[2] - s_pos[2]) * s_mat[8])
 
 
-def _divergence(model, data) -> str | None:
-    # checked every step: one vectorised look at the warning counters, one sum for NaN/inf
-    counts = data.warning.number
-    if counts.any():
-        return f"MuJoCo warning {mujoco.mjtWarning(int(np.flatnonzero(counts)[0])).name}"
-    if not math.isfinite(float(data.qpos.sum()) + float(data.qvel.sum())):
+_add_reduce = np.add.reduce
+
+
+def _divergence(warnings, qpos, qvel) -> str | None:
+    """Why the state is broken, or None: a MuJoCo warning counter (``data.warning.number``) or a
+    NaN/inf in ``qpos``/``qvel``. Checked every step, so one count and one sum per array."""
+    if np.count_nonzero(warnings):
+        return f"MuJoCo warning {mujoco.mjtWarning(int(np.flatnonzero(warnings)[0])).name}"
+    if not math.isfinite(float(_add_reduce(qpos)) + float(_add_reduce(qvel))):  # = .sum(), minus its wrapper
         return "NaN in the state"
     return None
 

@@ -85,6 +85,7 @@ class ToolWrenchSensor:
         self._out = np.zeros(6)
         self._fw = np.zeros(3)
         self._tw = np.zeros(3)
+        self._data = None
 
     def read(self, data: mujoco.MjData, out=None) -> np.ndarray:
         """Current wrench (needs sensor data and kinematics from the same forward pass).
@@ -94,28 +95,41 @@ class ToolWrenchSensor:
         wrench : ndarray, shape (6,), N and N·m
             Force and torque the tool exerts on the environment, base frame.
         """
+        if data is not self._data:
+            self._bind(data)
         out = self._out if out is None else out
-        R = data.site_xmat[self.site_id].reshape(3, 3)
-        fw, tw = self._fw, self._tw
-        np.dot(R, data.sensordata[self._f_adr], out=fw)
-        np.dot(R, data.sensordata[self._t_adr], out=tw)
-        p = data.site_xpos[self.site_id]
+        fw, tw, p = self._fw, self._tw, self._v_p
+        np.dot(self._v_R, self._v_f, out=fw)
+        np.dot(self._v_R, self._v_t, out=tw)
         if self.compensate_weight and self.tool_mass_kg > 0.0:
-            mg = self.tool_mass_kg * self.model.opt.gravity
+            mg = self.tool_mass_kg * self._v_g
             fw += mg
-            tw += _cross3(data.subtree_com[self.body_id] - p, mg)
-        if self.ref_site_id is not None:
+            tw += _cross3(self._v_com - p, mg)
+        if self._v_r is not None:
             # moment about the reference point r: T_r = T_p + (p - r) x F
-            tw += _cross3(p - data.site_xpos[self.ref_site_id], fw)
-        Rb = _base_rotation(self.model, data, self.base_site_id)
-        out[:3] = Rb.T @ fw
-        out[3:] = Rb.T @ tw
+            tw += _cross3(p - self._v_r, fw)
+        RbT = self._v_RbT
+        out[:3] = RbT @ fw
+        out[3:] = RbT @ tw
         return out
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Cache views into ``data`` and the model (valid while they live; they alias, not copy)."""
+        self._data = data
+        self._v_R = data.site_xmat[self.site_id].reshape(3, 3)
+        self._v_f = data.sensordata[self._f_adr]
+        self._v_t = data.sensordata[self._t_adr]
+        self._v_p = data.site_xpos[self.site_id]
+        self._v_com = data.subtree_com[self.body_id]
+        self._v_g = self.model.opt.gravity
+        self._v_r = None if self.ref_site_id is None else data.site_xpos[self.ref_site_id]
+        self._v_RbT = _base_rotation(self.model, data, self.base_site_id).T
 
 
 def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b of two 3-vectors (np.cross's axis handling costs ~40 µs per call at 1 kHz)."""
-    return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()  # Python floats: the same IEEE products, cheaper
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
 class JointTorqueWrenchEstimator:
@@ -275,11 +289,16 @@ class SensorModel:
             self.b = self.a = None
         else:
             self.b, self.a = lowpass_coefficients(config.cutoff_hz, config.dt_s, config.order)
+        # per-step constants as Python floats and flags, so that step() looks nothing up
+        self._noisy = bool(np.any(self._noise_std > 0))
+        self._ba = None if self.b is None else tuple(float(c) for c in (*self.b, *self.a[1:]))
         self._z1 = np.zeros(self.n)
         self._z2 = np.zeros(self.n)
         self._buf = np.zeros((config.delay_steps + 1, self.n))
         self._head = 0
         self._u = np.zeros(self.n)
+        self._v = np.zeros(self.n)
+        self._tmp = np.zeros(self.n)
         self._y = np.zeros(self.n)
         self.bias = np.zeros(self.n)
         self.reset()
@@ -307,16 +326,27 @@ class SensorModel:
         y : ndarray, shape (n_channels,)
             Measured value (owned by the model, overwritten by the next call).
         """
-        u = self._u
+        u, tmp = self._u, self._tmp
         np.add(x, self.bias, out=u)
-        if np.any(self._noise_std > 0):
-            u += self._noise_std * self.rng.standard_normal(self.n)
-        if self.b is not None:
-            # transposed direct form II biquad, per channel
-            b, a = self.b, self.a
-            v = b[0] * u + self._z1
-            self._z1[:] = b[1] * u - a[1] * v + self._z2
-            self._z2[:] = b[2] * u - a[2] * v
+        if self._noisy:
+            np.multiply(self._noise_std, self.rng.standard_normal(self.n), out=tmp)
+            u += tmp
+        if self._ba is not None:
+            # transposed direct form II biquad, per channel:
+            #   v = b0 u + z1,  z1 <- (b1 u - a1 v) + z2,  z2 <- b2 u - a2 v
+            # in place, each product and sum in the formula's order, so results are byte-identical
+            # to evaluating it with temporaries
+            b0, b1, b2, a1, a2 = self._ba
+            v, z1, z2 = self._v, self._z1, self._z2
+            np.multiply(u, b0, out=v)
+            v += z1
+            np.multiply(u, b1, out=z1)
+            np.multiply(v, a1, out=tmp)
+            z1 -= tmp
+            z1 += z2
+            np.multiply(u, b2, out=z2)
+            np.multiply(v, a2, out=tmp)
+            z2 -= tmp
             u[:] = v
         d = self.config.delay_steps
         if d == 0:
