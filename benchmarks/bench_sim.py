@@ -16,6 +16,13 @@ pressed, in sliding contact); from that state each timed run continues the inser
 (c) the actuator fast path: the same state copied into the ``fast`` model, the mocap target moved
     along the same trajectory, ``mj_step``.
 
+The paths take turns within each repeat (:func:`_interleaved`), because this machine's speed
+changes within minutes.
+
+Second measurement (:func:`run_episode_benchmark`): one whole episode, ``run_episode``, against
+the same episode's physics alone, to show what the episode loop adds to the controller (the
+wrench sensor, the sensor model, the click detector, the checks and the time series).
+
 ``--simple`` adds the older measurement on the arm pressing a tool onto a table
 (:func:`run_benchmark`).
 """
@@ -57,6 +64,19 @@ def _rate(fn, n_steps, n_repeats, restore):
         fn(n_steps)
         rates.append(n_steps / (time.perf_counter() - t0))
     return np.array(rates)
+
+
+def _interleaved(paths: dict, n_steps: int, n_repeats: int) -> dict:
+    """Steps/s of each ``name: (fn, restore)`` path, the paths taking turns within each repeat.
+
+    This virtual machine's speed changes by up to 2x within minutes; taking turns lets such a
+    change fall on every path alike, so the ratios stay meaningful.
+    """
+    rates = {name: [] for name in paths}
+    for _ in range(n_repeats):
+        for name, (fn, restore) in paths.items():
+            rates[name].append(_rate(fn, n_steps, 1, restore)[0])
+    return {name: np.array(r) for name, r in rates.items()}
 
 
 def run_benchmark(make_spec=contact_scene_spec, site: str = "tip", *, n_steps: int = 3000,
@@ -191,7 +211,9 @@ def run_scene_benchmark(config: str = "3A0077", *, n_steps: int = 1000, n_repeat
     if k0 is None:
         raise RuntimeError(f"the plug of {config} never reached {start_depth_m * 1e3:.1f} mm depth")
     seg = traj[np.minimum(np.arange(k0, k0 + n_steps), len(traj) - 1)]
-    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    # the state with the motor torques (ctrl): (a) holds the controller's last ones, whichever
+    # path ran before it
+    full = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.zeros(mujoco.mj_stateSize(m, full))
     mujoco.mj_getState(m, d, state, full)
     tau_prev = ctl.limiter.prev.copy()   # torque-rate limiter state
@@ -214,8 +236,6 @@ def run_scene_benchmark(config: str = "3A0077", *, n_steps: int = 1000, n_repeat
             compute(d, seg[k], q_d)
             step2(m, d)
 
-    res = {"physics": _rate(physics, n_steps, n_repeats, restore),
-           "python": _rate(python, n_steps, n_repeats, restore)}
     # latch releases during one Python run (that the timed runs really pass grooves)
     restore()
     qa = cs.latch_qadr
@@ -253,19 +273,100 @@ def run_scene_benchmark(config: str = "3A0077", *, n_steps: int = 1000, n_repeat
             mq[mid] = q_d
             step(mf, df)
 
-    res["fast"] = _rate(fast, n_steps, n_repeats, restore_f)
+    res = _interleaved({"physics": (physics, restore), "python": (python, restore), "fast": (fast, restore_f)},
+                       n_steps, n_repeats)
     res.update(ncon=ncon, nefc=nefc, ngeom=m.ngeom, start_step=k0, clicks_in_run=clicks)
+    return res
+
+
+def run_episode_benchmark(config: str = "3A0077", *, n_repeats: int = 5, decomposer: str = "exact") -> dict:
+    """Steps/s of one whole episode, :func:`poempel_sim.episode.run_episode`, against its own physics.
+
+    The episode is the straight insertion (:func:`poempel_sim.episode.insertion_trajectory`, 3 s
+    push and 0.5 s hold, 3500 steps) with the experiments' controller and sensor settings
+    (:func:`poempel_sim.experiments.backends.scene_settings`). Its references, measured in the same
+    run on the same 3500 steps:
+
+    (a') physics only: ``mj_step`` with the motor torques the controller produced, replayed;
+    (b') the Python impedance between ``mj_step1``/``mj_step2``, as in (b);
+    (d)  ``run_episode``: (b') plus the wrench sensor, the sensor model (noise, low-pass), the
+         click detector, the divergence and penetration checks and the time series.
+
+    Returns
+    -------
+    dict
+        ``{"replay", "controlled", "episode"}`` arrays of steps/s, ``"steps"``, and ``"same"``:
+        whether the three loops end in the same state (they must).
+    """
+    from poempel_sim import episode as E
+    from poempel_sim import scene as S
+    from poempel_sim.experiments.backends import scene_settings
+
+    kw = scene_settings()
+    cs = E.compiled_scene(config, decomposer, "cartesian")
+    m = cs.model
+    traj, quat = E.insertion_trajectory(config)
+    n = len(traj)
+    d = mujoco.MjData(m)
+    ctl = CartesianImpedance(m, S.TCP_SITE, kw["controller_config"])
+    act = P.arm_actuator_ids(m)
+    ctrl = np.empty((n, len(act)))
+
+    def restore():
+        mujoco.mj_resetDataKeyframe(m, d, cs.home_key)
+        mujoco.mj_forward(m, d)
+        ctl.reset(d)
+
+    def controlled(n_steps):
+        step1, step2, compute = mujoco.mj_step1, mujoco.mj_step2, ctl.compute
+        for k in range(n_steps):
+            step1(m, d)
+            compute(d, traj[k], quat[k])
+            step2(m, d)
+
+    restore()
+    for k in range(n):  # the torques to replay
+        mujoco.mj_step1(m, d)
+        ctl.compute(d, traj[k], quat[k])
+        mujoco.mj_step2(m, d)
+        ctrl[k] = d.ctrl[act]
+    q_end = d.qpos.copy()
+
+    def replay(n_steps):
+        c, step = d.ctrl, mujoco.mj_step
+        for k in range(n_steps):
+            c[act] = ctrl[k]
+            step(m, d)
+
+    def episode(n_steps):
+        E.run_episode(config, target_pos_m=traj[:n_steps], target_quat=quat[:n_steps], seed=0, **kw)
+
+    episode(10)  # compile and cache outside the timing
+    res = _interleaved({"replay": (replay, restore), "controlled": (controlled, restore),
+                        "episode": (episode, lambda: None)}, n, n_repeats)
+    # the three loops simulate the same motion: the replay ends in the controlled loop's state, and
+    # the episode's last recorded pose is that loop's last one (kinematics of the last step's start)
+    restore()
+    replay(n)
+    same = np.array_equal(d.qpos, q_end)
+    restore()
+    controlled(n)
+    r = E.run_episode(config, target_pos_m=traj, target_quat=quat, seed=0, **kw)
+    same = same and np.array_equal(r.actual_pos_m[-1], d.site_xpos[cs.tcp_site])
+    res.update(steps=n, same=bool(same))
     return res
 
 
 _LABELS = {"physics": "(a) physics only", "python": "(b) Python impedance + step",
            "fast": "(c) fast path, mocap loop", "rollout": "(c') fast path, rollout"}
+_EPISODE_LABELS = {"replay": "(a') physics only, replayed", "controlled": "(b') Python impedance + step",
+                   "episode": "(d) run_episode"}
 
 
-def _table(res: dict) -> None:
-    ref = np.median(res["physics"])
+def _table(res: dict, labels: dict = _LABELS, ref_key: str = "physics") -> None:
+    ref = np.median(res[ref_key])
     print(f"{'path':<30}{'median steps/s':>16}{'min..max':>22}{'ratio':>8}")
-    for key, label in _LABELS.items():
+    for key, label in labels.items():
         if key not in res:
             continue
         r = res[key]
@@ -288,6 +389,13 @@ def main(argv=None) -> None:
           f"{a.repeats} runs")
     _table(res)
     print("targets: (b)/(a) >= 0.35, (c)/(a) >= 0.80")
+    res = run_episode_benchmark(a.config)
+    print(f"\nwhole episode of {a.config} (straight insertion, {res['steps']} steps, the experiments' "
+          f"sensor and controller settings; same final state: {res['same']})")
+    _table(res, _EPISODE_LABELS, "replay")
+    print(f"per step: episode loop {1e6 / np.median(res['episode']):.0f} us, of which physics "
+          f"{1e6 / np.median(res['replay']):.0f} us and the impedance "
+          f"{1e6 / np.median(res['controlled']) - 1e6 / np.median(res['replay']):.0f} us")
     if a.simple:
         res = run_benchmark()
         print(f"\nsimple scene (arm pressing a tool on a table): {res['ncon']} contacts")
