@@ -70,6 +70,7 @@ def _run_and_write(base: str, be, out_dir: Path, seed: int, n_exec: int, n_demos
     """Run the experiments ``todo`` of Table I (default: every row ``be`` can run) on backend ``be``,
     with the built-in methods and ``contenders``, and write the results into ``out_dir``."""
     from . import figures, protocol
+    from .demomemo import DemonstrationMemo
     from .hyper import HYPER
     from .methods import METHODS
     from .metrics import summarize
@@ -79,12 +80,13 @@ def _run_and_write(base: str, be, out_dir: Path, seed: int, n_exec: int, n_demos
     summaries, runs = {}, {}
     todo = _parse_rows(None, be.name) if todo is None else todo
     methods = METHODS + tuple(c.name for c in contenders)
+    memo = DemonstrationMemo()  # replay's demonstrations are the force row's soft ones
     with Progress(len(todo), "experiments", enabled=not quiet) as bar:
         for e in todo:
             bar.note(e)
             r = protocol.run_experiment(e, protocol.table_config(e, base), seed, be.run_fn, be.target_fn,
                                         n_demos=n_demos, n_exec=n_exec, keep_traces=True,
-                                        contenders=contenders)
+                                        contenders=contenders, demo_memo=memo)
             runs[e] = r
             summaries[e] = {m: summarize(rows) for m, rows in r.rows.items()}
             atomic_write_json(out_dir / f"{e}_executions.json", {"rows": r.rows, "demo_success": r.extras["demo_success"],

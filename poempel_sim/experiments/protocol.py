@@ -31,6 +31,7 @@ from poempel_cad.config import Config, decode
 
 from . import methods as M
 from .contenders import check_names, executions
+from .demomemo import DemonstrationMemo
 from .hyper import HYPER, MethodHyperParams
 from .metrics import distribution_data, drawn_demo_fields, run_execution, trace
 from .openloop import OpenLoopMemo
@@ -131,7 +132,8 @@ class ExperimentRun:
 def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Callable, target_fn: Callable,
                    *, methods=M.METHODS, n_demos: int = 7, n_exec: int = 7, duration_s: float = 20.0,
                    hp: MethodHyperParams = HYPER, operator: OperatorParams = OperatorParams(),
-                   keep_traces: bool = False, reuse_open_loop: bool = True, contenders=()) -> ExperimentRun:
+                   keep_traces: bool = False, reuse_open_loop: bool = True, contenders=(),
+                   demo_memo: DemonstrationMemo | None = None) -> ExperimentRun:
     """Collect the demonstrations and run ``n_exec`` executions per method and test setup.
 
     Parameters
@@ -154,6 +156,9 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
     contenders : sequence of :class:`.contenders.Contender`
         Methods brought by the user, run after the built-in ones on the same demonstrations and
         test setups; their rows and traces are keyed by their names.
+    demo_memo : DemonstrationMemo, optional
+        Collect the demonstrations through this memo, which gives a collection already made by
+        another run from it (the same demonstrations; :mod:`.demomemo`). Default: collect them.
     """
     check_names(contenders)
     if experiment == "power_plug":
@@ -167,9 +172,9 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
     root = np.random.default_rng(seed)
     demo_rng, *method_rngs = root.spawn(1 + len(M.METHODS))
     demos, discarded = [], []
+    collect = collect_demonstrations if demo_memo is None else demo_memo.collect
     for cfg, n in des.train:
-        demos += collect_demonstrations(cfg, n, demo_rng, run_fn, target_fn, operator, duration_s,
-                                        discarded=discarded)
+        demos += collect(cfg, n, demo_rng, run_fn, target_fn, operator, duration_s, discarded=discarded)
     run = ExperimentRun(experiment, decode(config).code if isinstance(config, str) else config.code, seed,
                         demos=demos)
     run.extras["demo_success"] = [bool(d.success) for d in demos]

@@ -207,6 +207,15 @@ def library_versions(names=RESULT_LIBRARIES) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
+def fn_identity(fn) -> str:
+    """A function's name, with the arguments of any ``functools.partial`` around it: what a cache key
+    needs to tell two episode or target functions apart across processes (``id`` would not)."""
+    if isinstance(fn, functools.partial):
+        kw = ",".join(f"{k}={fn.keywords[k]!r}" for k in sorted(fn.keywords))
+        return f"partial({fn_identity(fn.func)},{fn.args!r},{kw})"
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
 def code_version(names: tuple) -> dict:
     """What the numbers computed by the modules ``names`` depend on besides their inputs: the
     digest of POEMPEL's code that they reach (:func:`code_digest`) and the releases of

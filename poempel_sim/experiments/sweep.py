@@ -46,13 +46,14 @@ import numpy as np
 from poempel_cad.config import GROOVE_LAYOUTS_MM, decode
 
 from .contenders import ContenderError, check_names, load
+from .demomemo import DemonstrationMemo
 from .pool import run_jobs
 from .hyper import HYPER, MethodHyperParams
 from .methods import METHODS
 from .metrics import BASELINES, bar_text, cell, error_ratios, ratio_cells, summarize
 from .operator import OperatorParams
-from .protocol import EXPERIMENT_TITLES, run_experiment
-from .sources import code_version
+from .protocol import EXPERIMENT_TITLES, design, run_experiment
+from .sources import code_version, fn_identity
 from .table import atomic_write_json, atomic_write_text, render_markdown
 
 #: Orientation families as (H digit, O digit): plug tilt matching the socket tilt, one family per
@@ -164,13 +165,6 @@ def select_variants(spec: str) -> list[str]:
     return out
 
 
-def _fn_identity(fn) -> str:
-    if isinstance(fn, functools.partial):
-        kw = ",".join(f"{k}={fn.keywords[k]!r}" for k in sorted(fn.keywords))
-        return f"partial({_fn_identity(fn.func)},{fn.args!r},{kw})"
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
-
-
 @dataclass(frozen=True)
 class SweepSettings:
     """Everything that changes the numbers of one (variant, experiment, seed, method)."""
@@ -182,8 +176,8 @@ class SweepSettings:
     operator: OperatorParams = OperatorParams()
 
     def digest(self, run_fn, target_fn) -> str:
-        blob = json.dumps({"settings": asdict(self), "run_fn": _fn_identity(run_fn),
-                           "target_fn": _fn_identity(target_fn), "code": CODE_VERSION,
+        blob = json.dumps({"settings": asdict(self), "run_fn": fn_identity(run_fn),
+                           "target_fn": fn_identity(target_fn), "code": CODE_VERSION,
                            "code_version": code_version(RESULT_MODULES)},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -201,7 +195,26 @@ def _load_contender(spec: str, version: str):
     return load(spec)
 
 
-def run_task(task: dict) -> dict:
+def run_tasks(tasks: list) -> list:
+    """Tasks that share their training setups (:func:`_share_training`), one after the other in one
+    worker, each collection of demonstrations simulated once (:class:`.demomemo.DemonstrationMemo`).
+    Returns each task's result, as :func:`run_task`."""
+    memo = DemonstrationMemo()
+    return [run_task(t, memo) for t in tasks]
+
+
+def _share_training(tasks: list) -> list:
+    """The tasks in groups of those whose demonstrations are the same (experiment, seed, training
+    setups and start pose), largest group first, so that no worker is left with a long group at the
+    end. In the 64 documented variants, each force experiment shares its training with three others."""
+    groups: dict = {}
+    for t in tasks:
+        d = design(t["experiment"], t["variant"], t["settings"].n_demos)
+        groups.setdefault((t["experiment"], t["seed"], d.train, d.start), []).append(t)
+    return sorted(groups.values(), key=len, reverse=True)
+
+
+def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
     """One (variant, experiment, seed) for some methods; runs in a worker. Returns rows per method."""
     from poempel_sim.episode_types import SimulationDiverged
     s: SweepSettings = task["settings"]
@@ -217,7 +230,8 @@ def run_task(task: dict) -> dict:
         run = run_experiment(task["experiment"], task["variant"], task["seed"], task["run_fn"], task["target_fn"],
                              methods=task["methods"], n_demos=s.n_demos, n_exec=s.n_exec,
                              duration_s=s.duration_s, hp=s.hp, operator=s.operator,
-                             reuse_open_loop=task.get("reuse_open_loop", True), contenders=contenders)
+                             reuse_open_loop=task.get("reuse_open_loop", True), contenders=contenders,
+                             demo_memo=demo_memo)
     except ContenderError:
         raise  # the user's method is broken: stop the sweep, cache nothing for this task
     except (RuntimeError, ValueError, SimulationDiverged) as e:
@@ -326,14 +340,16 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
     total = len(tasks)
     done = 0
 
-    def _finish(r):
+    def _finish(results):
         nonlocal done
-        res.computed += _store(out_dir, digest, r, keys)
-        done += 1
-        if progress:
-            t = r["task"]
-            progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}")
+        for r in results:
+            res.computed += _store(out_dir, digest, r, keys)
+            done += 1
+            if progress:
+                t = r["task"]
+                progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}")
 
+    jobs = _share_training(tasks)
     if tasks:
         if scheduler:
             try:
@@ -347,11 +363,11 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
                 raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r} ({msg[:200]}); start it "
                                  "with `dask scheduler`, or drop --scheduler to run locally") from None
             with client:
-                futures = client.map(run_task, tasks, pure=False)
+                futures = client.map(run_tasks, jobs, pure=False)
                 for fut in as_completed(futures):
                     _finish(fut.result())
         else:  # a failing method or an interrupt starts no further task
-            run_jobs(run_task, tasks, workers, _finish)
+            run_jobs(run_tasks, jobs, workers, _finish)
     for v, e, s in product(variants, experiments, seeds):
         for m in names:
             data = json.loads(cache_path(out_dir, digest, v, e, s, keys[m]).read_text())

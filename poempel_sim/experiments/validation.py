@@ -39,6 +39,7 @@ import numpy as np
 
 from . import methods as M
 from . import protocol
+from .demomemo import DemonstrationMemo
 from .hyper import HYPER
 from .metrics import run_execution
 from .operator import OperatorParams, collect_demonstrations
@@ -147,11 +148,12 @@ def validate_heldout(run_fn, target_fn, seed: int, candidates=CANDIDATES, out=sy
                      experiments=HELDOUT_EXPERIMENTS) -> dict:
     """FA-ProDMP successes per candidate and adaptation protocol, with root seed ``seed``."""
     res = {}
+    memo = DemonstrationMemo()  # every candidate learns from the same demonstrations
     for label, kw in candidates.items():
         hp = dataclasses.replace(HYPER, **(_DEFAULTS | kw))
         for e in experiments:
             r = protocol.run_experiment(e, protocol.table_config(e), seed, run_fn, target_fn,
-                                        methods=("FA-ProDMP",), hp=hp)
+                                        methods=("FA-ProDMP",), hp=hp, demo_memo=memo)
             rows = r.rows["FA-ProDMP"]
             res[(label, e)] = (sum(x["success"] for x in rows), len(rows))
             print(f"{label:34s} seed {seed} {e:10s} {res[(label, e)][0]}/{res[(label, e)][1]}", file=out, flush=True)
