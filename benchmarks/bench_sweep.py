@@ -1,10 +1,13 @@
 """Benchmark: how long ``poempel evaluate --variants all`` takes on the MuJoCo scene, on this machine.
 
-Runs a small subset of the 64 documented variants through the real sweep (the adaptation
-experiments ``force`` and ``position`` with the issue's 7 demonstrations per setup and 7 executions
-per method and test setup, local worker processes, a fresh cache), counts the episodes it simulated
+Runs a subset of the 64 documented variants through the real sweep (the adaptation experiments
+``force`` and ``position`` with the issue's 7 demonstrations per setup and 7 executions per method
+and test setup, local worker processes, a fresh cache), counts the episodes it simulated
 (demonstrations including the discarded attempts, and executions) and extrapolates to all 64
-variants: ``total = wall / n_subset * 64``. It also prints the success rates over the subset.
+variants: ``total = wall / n_subset * 64``. The subset is made of whole groups of variants that share
+their force experiment's demonstrations (:func:`subset`), so that it collects them as often per
+variant as the full sweep does. It also prints the success rates over the subset. ``--variants 64``
+runs the full sweep itself.
 
 Reference, measured in the same run: the same subset with every execution simulated
 (``reuse_open_loop=False``), against the default, which simulates each open-loop plan once per
@@ -31,15 +34,22 @@ from pathlib import Path  # noqa: E402
 
 from poempel_sim.experiments import sweep as S  # noqa: E402
 from poempel_sim.experiments.backends import resolve  # noqa: E402
+from poempel_sim.experiments.protocol import design  # noqa: E402
 
 TARGET_MIN = 60.0
 
 
 def subset(n: int) -> list[str]:
-    """``n`` variants spread over the documented list (every 64/n-th, so levels and families mix)."""
-    allv = S.all_variants()
-    step = max(1, len(allv) // n)
-    return [allv[(i * step + i) % len(allv)] for i in range(n)]
+    """About ``n`` variants of the documented list, as whole groups of the variants whose force
+    experiment shares its demonstrations (:func:`~poempel_sim.experiments.sweep._share_training`:
+    the four stiffness levels of one layout, orientation and grid position), the groups spread
+    over the list so that families mix. Whole groups make the subset collect demonstrations as
+    often per variant as the full sweep does, so the extrapolation holds for that part too."""
+    tasks = [{"variant": v, "experiment": "force", "seed": 0, "settings": S.SweepSettings()} for v in S.all_variants()]
+    groups = sorted((sorted(t["variant"] for t in g) for g in S._share_training(tasks)),
+                    key=lambda g: S.all_variants().index(g[0]))
+    k = max(1, min(len(groups), round(n / len(groups[0]))))
+    return [v for i in range(k) for v in groups[i * len(groups) // k]]
 
 
 def _rows_json(res) -> str:
@@ -48,7 +58,7 @@ def _rows_json(res) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--variants", type=int, default=4)
+    ap.add_argument("--variants", type=int, default=8, help="about this many, in whole groups of 4 (64: the full sweep)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--controller", choices=("cartesian", "fast"), default="cartesian")
     ap.add_argument("--out", default=None, help="cache/report folder (default: a temporary one)")
@@ -67,12 +77,15 @@ def main() -> None:
     res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=a.workers)
     wall = time.perf_counter() - t0
     n_exec = sum(len(rows) for per in res.rows.values() for rows in per.values())
-    n_demo = n_reused = 0
+    n_reused, demos = 0, {}
     for f in Path(out, "cache", res.digest).rglob("*.json"):
         d = json.loads(f.read_text())
         n_reused += int(d.get("executions_reused", 0))
-        if f.name == "FA-ProDMP.json":
-            n_demo += len(d["demo_success"]) + int(d.get("demos_discarded", 0))
+        if f.name == "FA-ProDMP.json":  # a collection shared by several tasks was simulated once
+            t = d["task"]
+            des = design(t["experiment"], t["variant"])
+            demos[(t["experiment"], t["seed"], des.train, des.start)] = len(d["demo_success"]) + int(d.get("demos_discarded", 0))
+    n_demo = sum(demos.values())
     n_ep = n_exec - n_reused + n_demo  # episodes simulated
     total_min = wall / len(variants) * len(S.all_variants()) / 60.0
     print(f"controller {a.controller}, {a.workers} workers, variants {', '.join(variants)}")
