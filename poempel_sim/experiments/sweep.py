@@ -28,6 +28,13 @@ function). A rerun computes only the (variant, experiment, seed) tasks with a me
 and only the missing methods (each method has its own generator, so the numbers are the same). A
 user's method (``--method``, :mod:`.contenders`) is cached as ``<name>@<version>.json``, the
 version being a digest of its module's source and of the user's modules that it imports.
+
+Jobs
+----
+Tasks whose demonstrations are the same (the force experiments of the four stiffness levels of one
+layout, orientation and grid position) run as one job, through one
+:class:`.demomemo.DemonstrationMemo`, so each collection is simulated once; the longest jobs start
+first. A job's tasks are cached when the job ends, so an interrupted job is run again whole.
 """
 from __future__ import annotations
 
