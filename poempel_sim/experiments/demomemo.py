@@ -67,24 +67,18 @@ class DemonstrationMemo:
                          sort_keys=True, default=str)
         hit = self._entries.get(key)
         if hit is None:
-            seeds: list = []
+            seeds, demos, error = [], None, None
             try:
                 demos = collect_demonstrations(config, n, rng, run_fn, target_fn, params, duration_s,
                                                max_attempts, seeds, operator_cls)
-            except (DemonstrationError, ValueError) as e:
-                self._entries[key] = (None, seeds, rng.bit_generator.state, e)
-                self.collected += 1
-                if discarded is not None:
-                    discarded += seeds
-                raise
-            self._entries[key] = (copy.deepcopy(demos), list(seeds), rng.bit_generator.state, None)
+            except (DemonstrationError, ValueError) as e:  # deterministic too: keep it, to fail again
+                error = e
+            hit = self._entries[key] = (demos, seeds, rng.bit_generator.state, error)
             self.collected += 1
-            if discarded is not None:
-                discarded += seeds
-            return demos
-        demos, seeds, state, error = hit
-        self.reused += 1
-        rng.bit_generator.state = state
+        else:
+            self.reused += 1
+            rng.bit_generator.state = hit[2]
+        demos, seeds, _, error = hit
         if discarded is not None:
             discarded += seeds
         if error is not None:
