@@ -34,7 +34,6 @@ from pathlib import Path  # noqa: E402
 
 from poempel_sim.experiments import sweep as S  # noqa: E402
 from poempel_sim.experiments.backends import resolve  # noqa: E402
-from poempel_sim.experiments.protocol import design  # noqa: E402
 
 TARGET_MIN = 60.0
 
@@ -83,8 +82,8 @@ def main() -> None:
         n_reused += int(d.get("executions_reused", 0))
         if f.name == "FA-ProDMP.json":  # a collection shared by several tasks was simulated once
             t = d["task"]
-            des = design(t["experiment"], t["variant"])
-            demos[(t["experiment"], t["seed"], des.train, des.start)] = len(d["demo_success"]) + int(d.get("demos_discarded", 0))
+            key = S.training_key(t["experiment"], t["variant"], t["seed"], S.SweepSettings().n_demos)
+            demos[key] = len(d["demo_success"]) + int(d.get("demos_discarded", 0))
     n_demo = sum(demos.values())
     n_ep = n_exec - n_reused + n_demo  # episodes simulated
     total_min = wall / len(variants) * len(S.all_variants()) / 60.0

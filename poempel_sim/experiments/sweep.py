@@ -210,14 +210,20 @@ def run_tasks(tasks: list) -> list:
     return [run_task(t, memo) for t in tasks]
 
 
+def training_key(experiment: str, variant: str, seed: int, n_demos: int) -> tuple:
+    """What fixes a task's demonstrations: two tasks with the same key collect the same ones."""
+    d = design(experiment, variant, n_demos)
+    return (experiment, int(seed), d.train, d.start)
+
+
 def _share_training(tasks: list) -> list:
-    """The tasks in groups of those whose demonstrations are the same (experiment, seed, training
-    setups and start pose), largest group first, so that no worker is left with a long group at the
-    end. In the 64 documented variants, each force experiment shares its training with three others."""
+    """The tasks in groups of those whose demonstrations are the same (:func:`training_key`),
+    largest group first, so that no worker is left with a long group at the end. In the 64
+    documented variants, each force experiment shares its training with three others."""
     groups: dict = {}
     for t in tasks:
-        d = design(t["experiment"], t["variant"], t["settings"].n_demos)
-        groups.setdefault((t["experiment"], t["seed"], d.train, d.start), []).append(t)
+        key = training_key(t["experiment"], t["variant"], t["seed"], t["settings"].n_demos)
+        groups.setdefault(key, []).append(t)
     return sorted(groups.values(), key=len, reverse=True)
 
 
