@@ -254,6 +254,7 @@ def test_evaluate_cli_with_a_method_file(tmp_path):
 @pytest.mark.slow
 def test_a_method_file_runs_in_the_sweeps_worker_processes(tmp_path):
     c = load(f"mean={EXAMPLE}:train")
-    two = _sweep(tmp_path / "two", [c], workers=2, variants=("360077", "D60077"))
-    one = _sweep(tmp_path / "one", [c], workers=1, variants=("360077", "D60077"))
+    # two variants that train on different setups: two jobs, so the workers are processes
+    two = _sweep(tmp_path / "two", [c], workers=2, variants=("360077", "3A0077"))
+    one = _sweep(tmp_path / "one", [c], workers=1, variants=("360077", "3A0077"))
     assert two.computed == 4 and two.rows == one.rows

@@ -167,3 +167,15 @@ def test_error_ratios_leave_out_cases_without_executions():
     assert r["best_baseline"] == ["DMP", "ProMP"] and r["per_variant"] == pytest.approx([0.2, 0.5])
     assert r["variants_at_most_bar"] == 1 and r["median"] == pytest.approx(0.35)
     assert error_ratios([{"FA-ProDMP": 0.1}], "seed") is None
+
+
+def test_an_interrupted_run_of_seeds_says_in_one_line_what_it_kept(tmp_path, monkeypatch):
+    def interrupted(*args, **kw):
+        args[-1](1, 3, "seed 0")  # progress
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(S, "run_seeds", interrupted)
+    r = CliRunner().invoke(main, ["experiments", *QUICK, "--seeds", "0-2", "--quiet", "--out", str(tmp_path)])
+    assert r.exit_code == 130
+    assert r.output.strip() == (f"Error: interrupted: 1 of 3 seeds are done in {tmp_path}; run the same "
+                                "command again to run the others")

@@ -95,10 +95,12 @@ def test_the_error_ratio_per_variant_is_fa_prodmps_mean_error_over_the_best_base
 
 @pytest.mark.slow
 def test_local_processes(tmp_path):
-    res = S.run_sweep(["360077", "D60077"], tmp_path, toy1d.run_episode, toy_socket_target, seeds=(0,),
+    # 3A0077 trains on other setups than the two others: two jobs, so two worker processes
+    variants = ["360077", "D60077", "3A0077"]
+    res = S.run_sweep(variants, tmp_path, toy1d.run_episode, toy_socket_target, seeds=(0,),
                       experiments=("force",), methods=METHODS, settings=SMALL, workers=2)
-    assert res.computed == 4
-    single = S.run_sweep(["360077", "D60077"], tmp_path / "one", toy1d.run_episode, toy_socket_target,
+    assert res.computed == 6
+    single = S.run_sweep(variants, tmp_path / "one", toy1d.run_episode, toy_socket_target,
                          seeds=(0,), experiments=("force",), methods=METHODS, settings=SMALL, workers=1)
     assert single.rows == res.rows
 
@@ -196,3 +198,16 @@ def test_the_report_counts_the_seats_that_clicked_during_the_hold(tmp_path):
     paths = S.write_reports(res, tmp_path, ("force",), ("CIC", "FA-ProDMP"), SMALL)
     assert ("Seats whose click came after the plan had ended, while its last command was held (counted as "
             "successes): CIC 0 of 1, FA-ProDMP 1 of 2.") in paths["success_md"].read_text()
+
+
+def test_an_interrupted_evaluate_says_in_one_line_what_it_kept(tmp_path, monkeypatch):
+    def interrupted_sweep(variants, out_dir, run_fn, target_fn, *, progress=None, **kw):
+        progress(1, 10, "360077 force seed 0")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(S, "run_sweep", interrupted_sweep)
+    r = CliRunner().invoke(main, ["evaluate", "--variants", "360077", "--model", "toy1d", "--quiet",
+                                  "--out", str(tmp_path)])
+    assert r.exit_code == 130
+    assert r.output.strip() == (f"Error: interrupted: 1 of 10 tasks finished in this run and are cached in "
+                                f"{tmp_path}; run the same command again to resume")

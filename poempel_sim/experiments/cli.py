@@ -165,6 +165,12 @@ def write_details(summaries: dict, runs: dict, path, methods=None) -> Path:
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
+class Interrupted(click.ClickException):
+    """Ctrl-C during a long run: one line saying what was kept (exit status 130, as a shell's)."""
+
+    exit_code = 130
+
+
 @click.command("experiments")
 @click.option("--config", default="3A0077", show_default=True,
               help="Base configuration of Table I (soft plug, vertical).")
@@ -226,9 +232,19 @@ def _seeds_impl(ctx, config, out, model, seed_spec, n_exec, n_demos, rows, metho
     be = resolve(model)
     base = protocol.decode(config).code
     _parse_rows(rows, be.name)
+    finished = [0]
+
+    def progress(done, total, text):
+        finished[0] = done
+        bar.update(1, text)
+
     with Progress(len(seeds), "experiments --seeds", enabled=not quiet) as bar:
-        return run_seeds(base, out, model, seeds, n_exec, n_demos, rows, method_specs, workers,
-                         lambda done, total, text: bar.update(1, text))
+        try:
+            return run_seeds(base, out, model, seeds, n_exec, n_demos, rows, method_specs, workers, progress)
+        except KeyboardInterrupt:
+            bar.close()
+            raise Interrupted(f"interrupted: {finished[0]} of {len(seeds)} seeds are done in {out}; run the "
+                              "same command again to run the others") from None
 
 
 @click.command("evaluate")
@@ -265,7 +281,10 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
         raise click.ClickException(str(e)) from None
     bar = Progress(1, "evaluate", enabled=not quiet)
 
+    finished = [0, None]
+
     def progress(done, total, text):
+        finished[:] = [done, total]
         bar.total = total
         bar.update(1, text)
 
@@ -273,6 +292,11 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
         res = run_sweep(variants, out, be.run_fn, be.target_fn, seeds=seed_list, workers=workers,
                         scheduler=scheduler, settings=SweepSettings(n_demos=n_demos, n_exec=n_exec),
                         progress=progress, contenders=contenders)
+    except KeyboardInterrupt:
+        bar.close()
+        of = f" of {finished[1]}" if finished[1] else ""
+        raise Interrupted(f"interrupted: {finished[0]}{of} tasks finished in this run and are cached in {out}; "
+                          "run the same command again to resume") from None
     except ValueError as e:
         raise click.ClickException(str(e)) from None
     except ContenderError as e:

@@ -34,7 +34,9 @@ Jobs
 Tasks whose demonstrations are the same (the force experiments of the four stiffness levels of one
 layout, orientation and grid position) run as one job, through one
 :class:`.demomemo.DemonstrationMemo`, so each collection is simulated once; the longest jobs start
-first. A job's tasks are cached when the job ends, so an interrupted job is run again whole.
+first. On local processes each task is cached as soon as it is done (:func:`.pool.stream_jobs`), so
+an interrupted job loses only the task it was running. On a Dask cluster a job's tasks are cached
+when the job ends, so there an interrupted job runs again whole.
 """
 from __future__ import annotations
 
@@ -54,7 +56,7 @@ from poempel_cad.config import GROOVE_LAYOUTS_MM, decode
 
 from .contenders import ContenderError, check_names, load
 from .demomemo import DemonstrationMemo
-from .pool import run_jobs
+from .pool import stream_jobs
 from .hyper import HYPER, MethodHyperParams
 from .methods import METHODS
 from .metrics import BASELINES, bar_text, cell, error_ratios, ratio_cells, summarize
@@ -202,12 +204,20 @@ def _load_contender(spec: str, version: str):
     return load(spec)
 
 
-def run_tasks(tasks: list) -> list:
+def stream_tasks(tasks: list, emit: Callable) -> None:
     """Tasks that share their training setups (:func:`_share_training`), one after the other in one
     worker, each collection of demonstrations simulated once (:class:`.demomemo.DemonstrationMemo`).
-    Returns each task's result, as :func:`run_task`."""
+    Calls ``emit`` with each task's result (as :func:`run_task`) as soon as that task is done."""
     memo = DemonstrationMemo()
-    return [run_task(t, memo) for t in tasks]
+    for t in tasks:
+        emit(run_task(t, memo))
+
+
+def run_tasks(tasks: list) -> list:
+    """:func:`stream_tasks`, returning the results together (the Dask path)."""
+    out: list = []
+    stream_tasks(tasks, out.append)
+    return out
 
 
 def training_key(experiment: str, variant: str, seed: int, n_demos: int) -> tuple:
@@ -353,14 +363,13 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
     total = len(tasks)
     done = 0
 
-    def _finish(results):
+    def _finish(r):
         nonlocal done
-        for r in results:
-            res.computed += _store(out_dir, digest, r, keys)
-            done += 1
-            if progress:
-                t = r["task"]
-                progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}")
+        res.computed += _store(out_dir, digest, r, keys)
+        done += 1
+        if progress:
+            t = r["task"]
+            progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}")
 
     jobs = _share_training(tasks)
     if tasks:
@@ -378,9 +387,10 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
             with client:
                 futures = client.map(run_tasks, jobs, pure=False)
                 for fut in as_completed(futures):
-                    _finish(fut.result())
+                    for r in fut.result():
+                        _finish(r)
         else:  # a failing method or an interrupt starts no further task
-            run_jobs(run_tasks, jobs, workers, _finish)
+            stream_jobs(stream_tasks, jobs, workers, _finish)
     for v, e, s in product(variants, experiments, seeds):
         for m in names:
             data = json.loads(cache_path(out_dir, digest, v, e, s, keys[m]).read_text())
