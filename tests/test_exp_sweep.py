@@ -211,3 +211,16 @@ def test_an_interrupted_evaluate_says_in_one_line_what_it_kept(tmp_path, monkeyp
     assert r.exit_code == 130
     assert r.output.strip() == (f"Error: interrupted: 1 of 10 tasks finished in this run and are cached in "
                                 f"{tmp_path}; run the same command again to resume")
+
+
+def test_a_lost_worker_process_is_a_one_line_error_of_evaluate(tmp_path, monkeypatch):
+    from poempel_sim.experiments.pool import WorkerLost
+
+    def lost(*args, **kw):
+        raise WorkerLost("a worker process ended while running job 2 of 7 (it crashed or was killed); the jobs "
+                         "that finished are kept, so run the same command again to resume")
+
+    monkeypatch.setattr(S, "run_sweep", lost)
+    r = CliRunner().invoke(main, ["evaluate", "--variants", "360077", "--model", "toy1d", "--quiet",
+                                  "--out", str(tmp_path)])
+    assert r.exit_code == 1 and r.output.count("\n") == 1 and "job 2 of 7" in r.output

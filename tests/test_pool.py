@@ -116,3 +116,17 @@ def test_an_interrupt_stops_the_workers_at_once_and_passes_on_what_they_sent(tmp
     assert multiprocessing.active_children() == []  # the workers and the manager are gone
     # the stopped worker unwound: its staging folder is removed and nothing was published
     assert list(tmp_path.iterdir()) == []
+
+
+def _crashes(job, emit):
+    if job == "crash":
+        os._exit(3)  # as a segfault or the kernel's OOM killer would end it: no exception, no cleanup
+    emit(job)
+
+
+def test_a_worker_that_dies_in_a_job_is_a_one_line_error_not_a_hang():
+    got = []
+    with pytest.raises(pool.WorkerLost) as e:
+        pool.stream_jobs(_crashes, ["crash", "fine", "fine too"], 2, got.append)
+    assert "\n" not in str(e.value) and "job 1 of 3" in str(e.value) and "run the same command again" in str(e.value)
+    assert multiprocessing.active_children() == []

@@ -198,6 +198,7 @@ def experiments_cmd(ctx, config, out, model, seed, n_exec, n_demos, rows, method
     from poempel_sim.episode_types import SimulationDiverged
     from .contenders import ContenderError
     from .operator import DemonstrationError
+    from .pool import WorkerLost
     unwritten = "no table written" if seed_spec is None else \
         "no summary written (the seeds already done stay in their seed<N> folders)"
     try:
@@ -211,6 +212,8 @@ def experiments_cmd(ctx, config, out, model, seed, n_exec, n_demos, rows, method
     except ValueError as e:
         raise click.ClickException(str(e)) from None
     except ContenderError as e:
+        raise click.ClickException(f"{e}; {unwritten}") from None
+    except WorkerLost as e:
         raise click.ClickException(f"{e}; {unwritten}") from None
     except (DemonstrationError, SimulationDiverged) as e:
         hint = " (the 1-D model cannot teach every setup; use --model mujoco)" if model == "toy1d" else ""
@@ -269,6 +272,7 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     """Run the adaptation experiments on every selected variant (resumable, parallel)."""
     from .backends import resolve
     from .contenders import ContenderError, check_names, load
+    from .pool import WorkerLost
     from .seeds import parse_seeds
     from .sweep import SweepSettings, run_sweep, select_variants
     try:
@@ -298,6 +302,9 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
         raise Interrupted(f"interrupted: {finished[0]}{of} tasks finished in this run and are cached in {out}; "
                           "run the same command again to resume") from None
     except ValueError as e:
+        raise click.ClickException(str(e)) from None
+    except WorkerLost as e:
+        bar.close()
         raise click.ClickException(str(e)) from None
     except ContenderError as e:
         bar.close()

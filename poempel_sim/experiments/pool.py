@@ -2,8 +2,9 @@
 
 Interrupts: the workers ignore SIGINT, so that Ctrl-C (which the terminal sends to every process of
 the run) reaches only this process. Here it stops the workers at once (each unwinds, removing what
-it was staging), passes on the results they had sent, and propagates as ``KeyboardInterrupt``. (With ``concurrent.futures``' process pool an
-interrupted worker could leave the pool's manager thread waiting forever.)
+it was staging), passes on the results they had sent, and propagates as ``KeyboardInterrupt``.
+(With ``concurrent.futures``' process pool, used until session 22, an interrupt printed a
+traceback of its manager thread and could leave the run waiting forever.)
 """
 from __future__ import annotations
 
@@ -39,7 +40,8 @@ def stream_jobs(fn: Callable, jobs: Sequence, workers: int | None, on_result: Ca
     So a long job that is interrupted has passed on the results it finished. The results that jobs
     sent before one of them raised, or before an interrupt, are passed on before the exception
     propagates. Workers send their results through a queue of a ``multiprocessing`` manager, one
-    more local process.
+    more local process. A worker that ends while running a job (a crash, or killed from outside)
+    raises :class:`WorkerLost` here, within about :data:`POLL_S`.
     """
     n = workers or os.cpu_count() or 1
     if n <= 1 or len(jobs) <= 1:
@@ -48,33 +50,53 @@ def stream_jobs(fn: Callable, jobs: Sequence, workers: int | None, on_result: Ca
         return
     ctx = mproc.get_context("spawn")
     with ctx.Manager() as manager:  # its server process ignores SIGINT itself
-        results = manager.Queue()
+        messages = manager.Queue()
         workers_pool = ctx.Pool(min(n, len(jobs)), initializer=_worker_signals)
+        started: dict = {}  # job number -> pid of the worker running it
+
+        def take(msg) -> None:
+            kind, i, value = msg
+            if kind == _STARTED:
+                started[i] = value
+            else:
+                on_result(value)
+
         try:
-            pending = [workers_pool.apply_async(_emit_to, (fn, job, results)) for job in jobs]
+            pending = {i: workers_pool.apply_async(_emit_to, (fn, i, job, messages)) for i, job in enumerate(jobs)}
             workers_pool.close()
             while pending:
                 try:
-                    on_result(results.get(timeout=POLL_S))
+                    take(messages.get(timeout=POLL_S))
                     continue
                 except queue.Empty:
                     pass
-                ended = [p for p in pending if p.ready()]
-                if ended:
-                    _drain(results, on_result)  # what an ended job sent comes before its exception
-                    for p in ended:
-                        p.get()  # a job's exception propagates here
-                        pending.remove(p)
-            _drain(results, on_result)
+                ended = [i for i, p in pending.items() if p.ready()]
+                _drain(messages, take)  # what an ended job sent comes before its exception
+                for i in ended:
+                    pending.pop(i).get()  # a job's exception propagates here
+                alive = {c.pid for c in mproc.active_children()}
+                lost = [i for i in pending if i in started and started[i] not in alive and not pending[i].ready()]
+                if lost:
+                    raise WorkerLost(f"a worker process ended while running job {lost[0] + 1} of {len(jobs)} (it "
+                                     "crashed or was killed); the jobs that finished are kept, so run the same "
+                                     "command again to resume")
+            _drain(messages, take)
         except BaseException:
             workers_pool.terminate()
             workers_pool.join()
             try:
-                _drain(results, on_result)
+                _drain(messages, take)
             except Exception:  # noqa: BLE001 -- the first exception is the one to report
                 pass
             raise
         workers_pool.join()
+
+
+class WorkerLost(RuntimeError):
+    """A worker process ended (a crash, or killed from outside) while it was running a job."""
+
+
+_STARTED, _RESULT = "started", "result"
 
 
 def _worker_signals() -> None:
@@ -92,15 +114,17 @@ def _one_result(fn: Callable, job, emit: Callable) -> None:
     emit(fn(job))
 
 
-def _emit_to(fn: Callable, job, results) -> None:
-    """Runs in a worker: ``fn`` on ``job``, each result into the manager's queue."""
-    fn(job, results.put)
+def _emit_to(fn: Callable, i: int, job, messages) -> None:
+    """Runs in a worker: says that job ``i`` started here, then runs ``fn`` on it, each result into
+    the manager's queue."""
+    messages.put((_STARTED, i, os.getpid()))
+    fn(job, lambda r: messages.put((_RESULT, i, r)))
 
 
-def _drain(results, on_result: Callable) -> None:
+def _drain(messages, take: Callable) -> None:
     while True:
         try:
-            r = results.get_nowait()
+            msg = messages.get_nowait()
         except queue.Empty:
             return
-        on_result(r)
+        take(msg)
