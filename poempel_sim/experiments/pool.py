@@ -66,10 +66,12 @@ def stream_jobs(fn: Callable, jobs: Sequence, workers: int | None, on_result: Ca
             workers_pool.close()
             while pending:
                 try:
-                    take(messages.get(timeout=POLL_S))
-                    continue
+                    msg = messages.get(timeout=POLL_S)
                 except queue.Empty:
-                    pass
+                    msg = None
+                if msg is not None:
+                    take(msg)
+                    continue
                 ended = [i for i, p in pending.items() if p.ready()]
                 _drain(messages, take)  # what an ended job sent comes before its exception
                 for i in ended:
