@@ -23,15 +23,20 @@ from faprodmp import cli as mp_cli  # noqa: E402
 from poempel_cad import cli as cad_cli
 from poempel_sim import cli_sim as sim_cli
 from poempel_sim.experiments import cli as exp_cli
+from poempel_sim.signals import Terminated, sigterm_raises
 
 
 class _Root(click.Group):
     """Root group: an OSError that escapes a command (a path that cannot be read, created or
-    written) becomes one line, and usage errors print as one line too (no Usage: block)."""
+    written) becomes one line, and usage errors print as one line too (no Usage: block). SIGTERM
+    stops a command as Ctrl-C does, cleaning up on the way, and is reported in one line
+    (:mod:`poempel_sim.signals`)."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
+        except Terminated:  # a command that says what it kept has turned this into its own message
+            raise _TerminatedError() from None
         except OSError as e:  # reading or writing a path; the library says what it was doing otherwise
             what = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else (str(e) or type(e).__name__)
             raise click.ClickException(f"cannot use a path ({what}); check that inputs exist and give --out "
@@ -41,7 +46,8 @@ class _Root(click.Group):
         if not standalone_mode:
             return super().main(*args, standalone_mode=False, **kwargs)
         try:
-            rv = super().main(*args, standalone_mode=False, **kwargs)
+            with sigterm_raises():
+                rv = super().main(*args, standalone_mode=False, **kwargs)
         except click.UsageError as e:
             cmd = e.ctx.command_path if e.ctx else "poempel"
             click.echo(f"Error: {e.format_message()} (see '{cmd} --help')", err=True)
@@ -53,6 +59,14 @@ class _Root(click.Group):
             click.echo("Aborted!", err=True)
             sys.exit(1)
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+class _TerminatedError(click.ClickException):
+    exit_code = Terminated.exit_code
+
+    def __init__(self):
+        super().__init__("terminated (SIGTERM) before the command finished; the files it wrote are complete "
+                         "(each is written whole or not at all), so run the same command again to finish")
 
 
 @click.group(cls=_Root, context_settings={"help_option_names": ["-h", "--help"]})

@@ -166,9 +166,14 @@ def write_details(summaries: dict, runs: dict, path, methods=None) -> Path:
 
 
 class Interrupted(click.ClickException):
-    """Ctrl-C during a long run: one line saying what was kept (exit status 130, as a shell's)."""
+    """Ctrl-C or SIGTERM during a long run: one line saying what was kept, with the exit status a
+    shell gives for the signal (130 for Ctrl-C, 143 for SIGTERM)."""
 
-    exit_code = 130
+    def __init__(self, stop: KeyboardInterrupt, kept: str):
+        from poempel_sim.signals import Terminated
+        terminated = isinstance(stop, Terminated)
+        super().__init__(f"{'terminated (SIGTERM)' if terminated else 'interrupted'}: {kept}")
+        self.exit_code = Terminated.exit_code if terminated else 130
 
 
 @click.command("experiments")
@@ -244,10 +249,10 @@ def _seeds_impl(ctx, config, out, model, seed_spec, n_exec, n_demos, rows, metho
     with Progress(len(seeds), "experiments --seeds", enabled=not quiet) as bar:
         try:
             return run_seeds(base, out, model, seeds, n_exec, n_demos, rows, method_specs, workers, progress)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as stop:
             bar.close()
-            raise Interrupted(f"interrupted: {finished[0]} of {len(seeds)} seeds are done in {out}; run the "
-                              "same command again to run the others") from None
+            raise Interrupted(stop, f"{finished[0]} of {len(seeds)} seeds are done in {out}; run the same "
+                                    "command again to run the others") from None
 
 
 @click.command("evaluate")
@@ -296,11 +301,11 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
         res = run_sweep(variants, out, be.run_fn, be.target_fn, seeds=seed_list, workers=workers,
                         scheduler=scheduler, settings=SweepSettings(n_demos=n_demos, n_exec=n_exec),
                         progress=progress, contenders=contenders)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:
         bar.close()
         of = f" of {finished[1]}" if finished[1] else ""
-        raise Interrupted(f"interrupted: {finished[0]}{of} tasks finished in this run and are cached in {out}; "
-                          "run the same command again to resume") from None
+        raise Interrupted(stop, f"{finished[0]}{of} tasks finished in this run and are cached in {out}; run the "
+                                "same command again to resume") from None
     except ValueError as e:
         raise click.ClickException(str(e)) from None
     except WorkerLost as e:

@@ -3,6 +3,8 @@
 Interrupts: the workers ignore SIGINT, so that Ctrl-C (which the terminal sends to every process of
 the run) reaches only this process. Here it stops the workers at once (each unwinds, removing what
 it was staging), passes on the results they had sent, and propagates as ``KeyboardInterrupt``.
+The ``poempel`` command turns SIGTERM into one too (:mod:`poempel_sim.signals`), so a run ended by a
+batch scheduler or ``kill`` is stopped the same way.
 (With ``concurrent.futures``' process pool, used until session 22, an interrupt printed a
 traceback of its manager thread and could leave the run waiting forever.)
 """
@@ -51,7 +53,10 @@ def stream_jobs(fn: Callable, jobs: Sequence, workers: int | None, on_result: Ca
     ctx = mproc.get_context("spawn")
     with ctx.Manager() as manager:  # its server process ignores SIGINT itself
         messages = manager.Queue()
-        workers_pool = ctx.Pool(min(n, len(jobs)), initializer=_worker_signals)
+        # the queue reaches each worker once, when it starts, and is not part of any job: stopping
+        # the pool unpickles the jobs it had not handed out, and a queue among them would make that
+        # call the manager, which a SIGTERM sent to every process of the run has already ended
+        workers_pool = ctx.Pool(min(n, len(jobs)), initializer=_worker_init, initargs=(messages,))
         started: dict = {}  # job number -> pid of the worker running it
 
         def take(msg) -> None:
@@ -62,7 +67,7 @@ def stream_jobs(fn: Callable, jobs: Sequence, workers: int | None, on_result: Ca
                 on_result(value)
 
         try:
-            pending = {i: workers_pool.apply_async(_emit_to, (fn, i, job, messages)) for i, job in enumerate(jobs)}
+            pending = {i: workers_pool.apply_async(_emit_to, (fn, i, job)) for i, job in enumerate(jobs)}
             workers_pool.close()
             while pending:
                 try:
@@ -101,14 +106,24 @@ class WorkerLost(RuntimeError):
 _STARTED, _RESULT = "started", "result"
 
 
-def _worker_signals() -> None:
-    """A worker ignores Ctrl-C (the parent handles it) and unwinds on ``Pool.terminate``'s SIGTERM,
-    so that its ``finally`` blocks remove what it was staging (:func:`.table.staged_directory`)."""
+#: In a worker process: the manager's queue that its results go to (set by :func:`_worker_init`).
+_messages = None
+
+
+def _worker_init(messages) -> None:
+    """A worker keeps the results' queue, ignores Ctrl-C (the parent handles it) and unwinds on
+    SIGTERM (``Pool.terminate``'s, or a batch scheduler's), so that its ``finally`` blocks remove
+    what it was staging (:func:`.table.staged_directory`)."""
+    global _messages
+    _messages = messages
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit)
 
 
 def _exit(signum, frame) -> None:
+    # A scheduler's SIGTERM is followed by the parent's: the second must not interrupt the
+    # unwinding that the first started.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise SystemExit(128 + signum)
 
 
@@ -116,11 +131,11 @@ def _one_result(fn: Callable, job, emit: Callable) -> None:
     emit(fn(job))
 
 
-def _emit_to(fn: Callable, i: int, job, messages) -> None:
+def _emit_to(fn: Callable, i: int, job) -> None:
     """Runs in a worker: says that job ``i`` started here, then runs ``fn`` on it, each result into
     the manager's queue."""
-    messages.put((_STARTED, i, os.getpid()))
-    fn(job, lambda r: messages.put((_RESULT, i, r)))
+    _messages.put((_STARTED, i, os.getpid()))
+    fn(job, lambda r: _messages.put((_RESULT, i, r)))
 
 
 def _drain(messages, take: Callable) -> None:
