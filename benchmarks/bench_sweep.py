@@ -34,6 +34,7 @@ from pathlib import Path  # noqa: E402
 
 from poempel_sim.experiments import sweep as S  # noqa: E402
 from poempel_sim.experiments.backends import resolve  # noqa: E402
+from poempel_sim.progress import Progress  # noqa: E402
 
 TARGET_MIN = 60.0
 
@@ -55,6 +56,19 @@ def _rows_json(res) -> str:
     return json.dumps({" ".join(k): v for k, v in res.rows.items()}, sort_keys=True)
 
 
+def _timed_sweep(label: str, variants, out, be, workers: int, **kw):
+    """``run_sweep`` with a progress line on stderr (a full sweep takes most of an hour); returns
+    the result and its wall time, s."""
+    with Progress(1, label) as bar:
+        def progress(done, total, text):
+            bar.total = total
+            bar.update(1, text)
+
+        t0 = time.perf_counter()
+        res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=workers, progress=progress, **kw)
+        return res, time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variants", type=int, default=8, help="about this many, in whole groups of 4 (64: the full sweep)")
@@ -69,12 +83,8 @@ def main() -> None:
     ref_wall = None
     if not a.no_reference:
         ref_out = tempfile.mkdtemp(prefix="bench_sweep_ref_")
-        t0 = time.perf_counter()
-        ref = S.run_sweep(variants, ref_out, be.run_fn, be.target_fn, workers=a.workers, reuse_open_loop=False)
-        ref_wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=a.workers)
-    wall = time.perf_counter() - t0
+        ref, ref_wall = _timed_sweep("reference sweep", variants, ref_out, be, a.workers, reuse_open_loop=False)
+    res, wall = _timed_sweep("sweep", variants, out, be, a.workers)
     n_exec = sum(len(rows) for per in res.rows.values() for rows in per.values())
     n_reused, demos = 0, {}
     for f in Path(out, "cache", res.digest).rglob("*.json"):
