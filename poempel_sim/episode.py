@@ -69,6 +69,9 @@ MAX_PENETRATION_M = 1e-3
 SEATED_LATERAL_TOL_M = 0.5e-3
 #: Default duration when neither a trajectory nor a duration is given, s.
 DEFAULT_DURATION_S = 1.0
+#: Control steps of sensor noise drawn at a time (the episode's generator serves nothing else, so
+#: this changes no measurement; :class:`~poempel_sim.sensing.SensorModel`).
+NOISE_BLOCK = 1000
 
 
 @dataclass
@@ -240,7 +243,8 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     if ctl is not None:
         ctl.reset(data)
     sensor = ToolWrenchSensor(model, ref_site=S.TCP_SITE)
-    smodel = SensorModel(SensorModelConfig() if sensor_config is None else sensor_config, 6, seed=rng)
+    smodel = SensorModel(SensorModelConfig() if sensor_config is None else sensor_config, 6, seed=rng,
+                         noise_block=NOISE_BLOCK)
     detector = S.click_detector(cs.build, control_dt)   # clicks, or the power plug's "seated" event
 
     n_rec = (n + record_every - 1) // record_every
@@ -261,7 +265,14 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     wrench = np.zeros(6)
     obs = Observation(0.0, 0, x_pos.copy(), _quat_of_mat(x_mat, np.zeros(4)), np.zeros(3), wrench,
                       cmd_p, cmd_q)
+    # a policy that reads neither its orientation nor its velocity is spared their ~3 µs per step
+    full_obs = getattr(policy, "reads_orientation_and_velocity", True)
+    if not full_obs:
+        obs.ee_quat, obs.ee_vel_m_s = np.full(4, np.nan), np.full(3, np.nan)
     warnings, qpos, qvel = data.warning.number, data.qpos, data.qvel  # views into data
+    finite_state = _finite_state_check(qpos, qvel)
+    lq = cs.latch_qadr  # a view when the latch joints are consecutive (fancy indexing costs ~1 µs)
+    latch_q = qpos[lq[0]:lq[-1] + 1] if len(lq) and np.array_equal(lq, np.arange(lq[0], lq[-1] + 1)) else None
     peak_force = 0.0
     max_pen = 0.0
     wall0 = time.perf_counter()
@@ -273,10 +284,11 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         if policy is not None:
             obs.t_s, obs.step = t, k
             obs.ee_pos_m = x_pos.copy()
-            obs.ee_quat = _quat_of_mat(x_mat, np.zeros(4))
-            mujoco.mj_jacSite(model, data, jacp, None, tcp)
-            np.dot(jacp, data.qvel, out=vel)
-            obs.ee_vel_m_s = vel.copy()
+            if full_obs:
+                obs.ee_quat = _quat_of_mat(x_mat, np.zeros(4))
+                mujoco.mj_jacSite(model, data, jacp, None, tcp)
+                np.dot(jacp, data.qvel, out=vel)
+                obs.ee_vel_m_s = vel.copy()
             obs.wrench_n = wrench.copy()
             obs.commanded_pos_m, obs.commanded_quat = cmd_p.copy(), cmd_q.copy()
             obs.n_clicks = len(clicks)  # snaps so far (the simulated operator "hears" them)
@@ -301,9 +313,9 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
                 mujoco.mj_step(model, data)
         steps += 1
         # 3. divergence
-        reason = _divergence(warnings, qpos, qvel)
+        reason = _divergence(warnings, finite_state)
         if data.ncon:
-            pen = -float(np.min(data.contact.dist[:data.ncon]))
+            pen = -min(data.contact.dist.tolist())  # the view holds ncon rows; np.min costs 2 µs more
             if pen > max_pen:
                 max_pen = pen
             if pen > MAX_PENETRATION_M and reason is None:
@@ -323,7 +335,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         if f > peak_force:
             peak_force = f
         depth = _depth(x_pos, s_pos, s_mat)
-        g = detector.update(data.time, qpos[cs.latch_qadr], depth)
+        g = detector.update(data.time, qpos[lq] if latch_q is None else latch_q.tolist(), depth)
         if g is not None:
             clicks.append(ClickEvent(float(data.time), int(g)))
         if k % record_every == 0:
@@ -355,7 +367,8 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
 
 def _force_norm(w) -> float:
     """|F| of a wrench (its first three components), N; the peak force of an episode."""
-    return math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+    f0, f1, f2 = w[:3].tolist()  # Python floats: the same pow and sums as numpy's scalars, cheaper
+    return math.sqrt(f0 ** 2 + f1 ** 2 + f2 ** 2)
 
 
 def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResult:
@@ -381,7 +394,7 @@ def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResu
         raise ValueError("resense needs an episode run with keep_true_wrench=True")
     every = int(result.info["record_every"])
     smodel = SensorModel(SensorModelConfig() if sensor_config is None else sensor_config, 6,
-                         seed=np.random.default_rng(seed))
+                         seed=np.random.default_rng(seed), noise_block=NOISE_BLOCK)
     measured = np.empty((len(true_w), 6))
     peak_force = 0.0
     for k in range(len(true_w)):
@@ -396,18 +409,32 @@ def resense(result: EpisodeResult, seed: int, sensor_config=None) -> EpisodeResu
 
 def _depth(pos, s_pos, s_mat) -> float:
     """Crest depth below the socket top face along the socket axis, m."""
-    return -float((pos[0] - s_pos[0]) * s_mat[2] + (pos[1] - s_pos[1]) * s_mat[5] + (pos[2] - s_pos[2]) * s_mat[8])
+    (p0, p1, p2), (s0, s1, s2) = pos.tolist(), s_pos.tolist()  # Python floats: the same IEEE operations
+    m = s_mat.tolist()
+    return -float((p0 - s0) * m[2] + (p1 - s1) * m[5] + (p2 - s2) * m[8])
 
 
 _add_reduce = np.add.reduce
 
 
-def _divergence(warnings, qpos, qvel) -> str | None:
+def _finite_state_check(qpos, qvel):
+    """A function of no arguments that is False when ``qpos`` or ``qvel`` holds a NaN or an inf.
+
+    With as many positions as velocities it is one dot product (0.9 µs against 2.5 µs for two
+    sums): a NaN anywhere makes it NaN, an inf makes it inf or NaN (inf·0), and finite entries
+    cannot overflow it, because MuJoCo resets a state beyond 1e10 with a warning."""
+    if len(qpos) == len(qvel):
+        dot = np.dot
+        return lambda: math.isfinite(float(dot(qpos, qvel)))
+    return lambda: math.isfinite(float(_add_reduce(qpos)) + float(_add_reduce(qvel)))
+
+
+def _divergence(warnings, finite_state) -> str | None:
     """Why the state is broken, or None: a MuJoCo warning counter (``data.warning.number``) or a
-    NaN/inf in ``qpos``/``qvel``. Checked every step, so one count and one sum per array."""
+    NaN/inf in the state (``finite_state``, from :func:`_finite_state_check`). Checked every step."""
     if np.count_nonzero(warnings):
         return f"MuJoCo warning {mujoco.mjtWarning(int(np.flatnonzero(warnings)[0])).name}"
-    if not math.isfinite(float(_add_reduce(qpos)) + float(_add_reduce(qvel))):  # = .sum(), minus its wrapper
+    if not finite_state():
         return "NaN in the state"
     return None
 

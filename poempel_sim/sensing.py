@@ -97,18 +97,30 @@ class ToolWrenchSensor:
         """
         if data is not self._data:
             self._bind(data)
-        out = self._out if out is None else out
-        fw, tw, p = self._fw, self._tw, self._v_p
+        fw, tw = self._fw, self._tw
         np.dot(self._v_R, self._v_f, out=fw)
         np.dot(self._v_R, self._v_t, out=tw)
-        if self.compensate_weight and self.tool_mass_kg > 0.0:
-            mg = self.tool_mass_kg * self._v_g
-            fw += mg
-            tw += _cross3(self._v_com - p, mg)
-        if self._v_r is not None:
-            # moment about the reference point r: T_r = T_p + (p - r) x F
-            tw += _cross3(p - self._v_r, fw)
+        weight = self.compensate_weight and self.tool_mass_kg > 0.0
+        if weight or self._v_r is not None:
+            # the 3-vector arithmetic in Python floats: the same IEEE operations in the same
+            # order as numpy's, without a call per operation
+            p0, p1, p2 = self._v_p.tolist()
+            t0, t1, t2 = tw.tolist()
+            if weight:
+                fw += self._mg
+                c0, c1, c2 = self._v_com.tolist()
+                t0, t1, t2 = _add_cross(t0, t1, t2, c0 - p0, c1 - p1, c2 - p2, *self._mg_list)
+            if self._v_r is not None:
+                # moment about the reference point r: T_r = T_p + (p - r) x F
+                r0, r1, r2 = self._v_r.tolist()
+                t0, t1, t2 = _add_cross(t0, t1, t2, p0 - r0, p1 - r1, p2 - r2, *fw.tolist())
+            tw[0], tw[1], tw[2] = t0, t1, t2
         RbT = self._v_RbT
+        if out is None:
+            # np.dot: the bits of "@" (checked on 100,000 random 3 × 3 cases) at half its cost
+            np.dot(RbT, fw, out=self._out_f)
+            np.dot(RbT, tw, out=self._out_t)
+            return self._out
         out[:3] = RbT @ fw
         out[3:] = RbT @ tw
         return out
@@ -122,14 +134,17 @@ class ToolWrenchSensor:
         self._v_p = data.site_xpos[self.site_id]
         self._v_com = data.subtree_com[self.body_id]
         self._v_g = self.model.opt.gravity
+        self._mg = self.tool_mass_kg * self._v_g  # the tool's weight, N (gravity as at binding)
+        self._mg_list = self._mg.tolist()
+        self._out_f, self._out_t = self._out[:3], self._out[3:]
         self._v_r = None if self.ref_site_id is None else data.site_xpos[self.ref_site_id]
         self._v_RbT = _base_rotation(self.model, data, self.base_site_id).T
 
 
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b of two 3-vectors (np.cross's axis handling costs ~40 µs per call at 1 kHz)."""
-    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()  # Python floats: the same IEEE products, cheaper
-    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+def _add_cross(t0, t1, t2, a0, a1, a2, b0, b1, b2):
+    """t + a × b of 3-vectors given as Python floats, N·m (np.cross's axis handling cost ~40 µs
+    per call at 1 kHz; each product and difference is the one np.cross computes)."""
+    return t0 + (a1 * b2 - a2 * b1), t1 + (a2 * b0 - a0 * b2), t2 + (a0 * b1 - a1 * b0)
 
 
 class JointTorqueWrenchEstimator:
@@ -269,6 +284,12 @@ class SensorModel:
     n_channels : int
     seed : int or numpy.random.Generator
         Seed of ``np.random.default_rng`` (or a generator passed down from an episode).
+    noise_block : int
+        Draw the noise of this many samples at a time (an episode passes 1000: one call of the
+        generator instead of one per step, about 1 µs). The values and their order are those of
+        drawing one sample at a time, and :meth:`reset` draws the bias where it would have been
+        drawn, so the measurements are the same. Only the generator's state after the last sample
+        differs: with a block above 1, do not share the generator with anything else.
 
     Examples
     --------
@@ -276,9 +297,11 @@ class SensorModel:
     >>> y = sm.step(np.zeros(6))
     """
 
-    def __init__(self, config: SensorModelConfig, n_channels: int, seed=0):
+    def __init__(self, config: SensorModelConfig, n_channels: int, seed=0, *, noise_block: int = 1):
         if config.delay_steps < 0:
             raise ValueError(f"delay_steps must be >= 0, got {config.delay_steps}")
+        if noise_block < 1:
+            raise ValueError(f"noise_block must be >= 1, got {noise_block}")
         self.config = config
         self.n = int(n_channels)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -294,6 +317,9 @@ class SensorModel:
         self._ba = None if self.b is None else tuple(float(c) for c in (*self.b, *self.a[1:]))
         self._z1 = np.zeros(self.n)
         self._z2 = np.zeros(self.n)
+        self._zl1 = [0.0] * self.n   # the same filter state as Python floats (:meth:`_step_scalar`)
+        self._zl2 = [0.0] * self.n
+        self._std_list = self._noise_std.tolist()
         self._buf = np.zeros((config.delay_steps + 1, self.n))
         self._head = 0
         self._u = np.zeros(self.n)
@@ -301,12 +327,39 @@ class SensorModel:
         self._tmp = np.zeros(self.n)
         self._y = np.zeros(self.n)
         self.bias = np.zeros(self.n)
+        self._block_len = int(noise_block)
+        self._block = None          # noise drawn ahead, shape (block, n), or None
+        self._block_used = 0
+        self._block_state = None    # the generator's state before the block was drawn
         self.reset()
+
+    def _noise(self) -> np.ndarray:
+        """Standard normal noise of the next sample, shape (n,)."""
+        if self._block_len == 1:
+            return self.rng.standard_normal(self.n)
+        if self._block is None or self._block_used == self._block_len:
+            self._block_state = self.rng.bit_generator.state
+            self._block = self.rng.standard_normal((self._block_len, self.n))
+            self._block_used = 0
+        row = self._block[self._block_used]
+        self._block_used += 1
+        return row
+
+    def _return_unused_noise(self) -> None:
+        """Put the generator where sample-by-sample drawing would have left it."""
+        if self._block is not None:
+            self.rng.bit_generator.state = self._block_state
+            if self._block_used:
+                self.rng.standard_normal((self._block_used, self.n))
+            self._block = None
 
     def reset(self) -> None:
         """Zero the filter and delay line; draw a new random bias."""
+        self._return_unused_noise()
         self._z1[:] = 0.0
         self._z2[:] = 0.0
+        self._zl1[:] = [0.0] * self.n
+        self._zl2[:] = [0.0] * self.n
         self._buf[:] = 0.0
         self._head = 0
         self.bias[:] = self._bias0
@@ -326,10 +379,12 @@ class SensorModel:
         y : ndarray, shape (n_channels,)
             Measured value (owned by the model, overwritten by the next call).
         """
+        if self._ba is not None and self.config.delay_steps == 0 and self.n <= 8:
+            return self._step_scalar(x)
         u, tmp = self._u, self._tmp
         np.add(x, self.bias, out=u)
         if self._noisy:
-            np.multiply(self._noise_std, self.rng.standard_normal(self.n), out=tmp)
+            np.multiply(self._noise_std, self._noise(), out=tmp)
             u += tmp
         if self._ba is not None:
             # transposed direct form II biquad, per channel:
@@ -355,6 +410,26 @@ class SensorModel:
             self._buf[self._head] = u
             self._head = (self._head + 1) % (d + 1)
             self._y[:] = self._buf[self._head]  # the sample written d steps ago
+        return self._y
+
+    def _step_scalar(self, x) -> np.ndarray:
+        """:meth:`step` of a filter without delay on a few channels, in Python floats: each
+        product and sum of the numpy path in the same order (so the same bits), without the
+        dozen ufunc calls that cost ~10 µs per sample."""
+        b0, b1, b2, a1, a2 = self._ba
+        zl1, zl2 = self._zl1, self._zl2
+        xs = x.tolist() if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n,) \
+            else np.broadcast_to(np.asarray(x, dtype=float), (self.n,)).tolist()
+        u = [xi + bi for xi, bi in zip(xs, self.bias.tolist())]
+        if self._noisy:
+            u = [ui + si * ni for ui, si, ni in zip(u, self._std_list, self._noise().tolist())]
+        y = []
+        for i, ui in enumerate(u):
+            v = ui * b0 + zl1[i]
+            zl1[i] = (ui * b1 - v * a1) + zl2[i]
+            zl2[i] = ui * b2 - v * a2
+            y.append(v)
+        self._y[:] = y
         return self._y
 
     def apply(self, X) -> np.ndarray:

@@ -90,6 +90,32 @@ def test_policy_sees_observations_and_can_stop():
     assert len(r.t_s) == 10
 
 
+def test_a_policy_may_skip_orientation_and_velocity():
+    # a policy that declares it reads neither gets NaN there, and the episode is the same
+    info = S.scene_info(DEFAULT_CONFIG)
+    seen = {}
+
+    class Push:
+        def __init__(self, lean):
+            self.reads_orientation_and_velocity = not lean
+
+        def __call__(self, obs):
+            seen.setdefault(self.reads_orientation_and_velocity, []).append(
+                (obs.ee_quat.copy(), obs.ee_vel_m_s.copy()))
+            return info.pre_insertion_pos_m + [0.0, 0.0, -0.02 * min(obs.t_s, 0.2)], info.tcp_quat
+
+    full = E.run_episode(DEFAULT_CONFIG, Push(lean=False), seed=3, duration_s=0.3)
+    lean = E.run_episode(DEFAULT_CONFIG, Push(lean=True), seed=3, duration_s=0.3)
+    for name in ("actual_pos_m", "actual_quat", "commanded_pos_m", "wrench_n"):
+        np.testing.assert_array_equal(getattr(full, name), getattr(lean, name))
+    assert all(np.isnan(q).all() and np.isnan(v).all() for q, v in seen[False])
+    q_full, v_full = seen[True][150]
+    assert np.isfinite(q_full).all() and abs(np.linalg.norm(q_full) - 1.0) < 1e-12
+    # the velocity it saw is the motion of the recorded position (central difference, 1 kHz)
+    dx = (full.actual_pos_m[150] - full.actual_pos_m[148]) / 2e-3
+    np.testing.assert_allclose(v_full, dx, atol=2e-4)
+
+
 def test_sensor_noise_is_seeded():
     from poempel_sim.sensing import SensorModelConfig
     sc = SensorModelConfig(noise_std=0.5)

@@ -151,3 +151,40 @@ def test_noise_and_bias_reproducible_by_seed():
     np.testing.assert_allclose(np.mean(y1, axis=0), [1, 2, 3], atol=0.7)
     with pytest.raises(ValueError, match="shape"):
         S.SensorModel(cfg, 3, seed=0).apply(np.zeros((5, 2)))
+
+
+def test_biquad_matches_the_difference_equation():
+    # direct form I, y[k] = b0 x[k] + b1 x[k-1] + b2 x[k-2] - a1 y[k-1] - a2 y[k-2], written out
+    # here: the model's per-sample Python-float filter must agree with it to rounding
+    x = np.random.default_rng(7).standard_normal((3000, 6)) * [30, 30, 80, 2, 2, 1]
+    for order in (1, 2):
+        b, a = S.lowpass_coefficients(30.0, 1e-3, order)
+        y_ref = np.zeros_like(x)
+        for k in range(len(x)):
+            acc = b[0] * x[k]
+            if k >= 1:
+                acc += b[1] * x[k - 1] - a[1] * y_ref[k - 1]
+            if k >= 2:
+                acc += b[2] * x[k - 2] - a[2] * y_ref[k - 2]
+            y_ref[k] = acc
+        y = S.SensorModel(S.SensorModelConfig(cutoff_hz=30.0, order=order), 6, seed=0).apply(x)
+        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-9 * np.abs(x).max())
+
+
+def test_noise_drawn_in_blocks_is_the_noise_drawn_per_sample():
+    # blocks only change how often the generator is called: the same measurements, also across a
+    # reset in the middle of a block (the new bias is drawn where it would have been)
+    cfg = S.SensorModelConfig(noise_std=(0.1, 0.2, 0.3, 0.01, 0.01, 0.02), bias_std=0.5, cutoff_hz=30.0)
+    x = np.random.default_rng(5).standard_normal((2500, 6))
+    runs = []
+    for block in (1, 7, 1000):
+        sm = S.SensorModel(cfg, 6, seed=np.random.default_rng(11), noise_block=block)
+        y = [sm.step(xk).copy() for xk in x[:1234]]
+        sm.reset()
+        y += [sm.step(xk).copy() for xk in x[1234:]]
+        runs.append((np.array(y), sm.bias.copy()))
+    for y, bias in runs[1:]:
+        np.testing.assert_array_equal(y, runs[0][0])
+        np.testing.assert_array_equal(bias, runs[0][1])
+    with pytest.raises(ValueError, match="noise_block"):
+        S.SensorModel(cfg, 6, noise_block=0)

@@ -170,6 +170,9 @@ class PlanPolicy:
         Always empty (open loop); present so that every policy reports replanning events.
     """
 
+    #: Reads neither ``ee_quat`` nor ``ee_vel_m_s``; the episode leaves them NaN and skips their cost.
+    reads_orientation_and_velocity = False
+
     def __init__(self, plan_pos_m: np.ndarray, quat: np.ndarray, settle_s: float, dt_s: float = DT_S,
                  info: dict | None = None):
         self.plan_pos_m = np.asarray(plan_pos_m, float)
@@ -220,6 +223,9 @@ class ReplanPolicy:
     event_times_s : list of float, s
         Episode time of each event (an event's own ``t`` is on the plan's clock).
     """
+
+    #: Reads neither ``ee_quat`` nor ``ee_vel_m_s``; the episode leaves them NaN and skips their cost.
+    reads_orientation_and_velocity = False
 
     def __init__(self, replanner, quat: np.ndarray, settle_s: float, dt_s: float = DT_S,
                  measured_position: bool = False, phase_stop_n: float = 0.0, phase_stop_m: float = 0.0):

@@ -208,6 +208,9 @@ class Operator:
         ``approach``, ``push``, ``release``, ``hold`` or ``done``.
     """
 
+    #: Reads neither ``ee_quat`` nor ``ee_vel_m_s``; the episode leaves them NaN and skips their cost.
+    reads_orientation_and_velocity = False
+
     def __init__(self, target: SocketTarget, rng: np.random.Generator,
                  params: OperatorParams = OperatorParams(), dt_s: float = 1e-3):
         p = self.params = params
