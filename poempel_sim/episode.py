@@ -138,7 +138,9 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     config : str or Config
     policy : Policy, optional
         Called every control step with an :class:`Observation`; returns ``(pos_m, quat)`` or
-        ``(pos_m, quat, done)`` for ``plug_tcp``.
+        ``(pos_m, quat, done)`` for ``plug_tcp``. A policy with the attribute
+        ``reads_orientation_and_velocity = False`` is given NaN for ``ee_quat`` and
+        ``ee_vel_m_s``, which saves a Jacobian and a quaternion per step.
     seed : int
         Seed of the episode's ``np.random.default_rng`` (sensor noise and bias).
     target_pos_m : ndarray, shape (n, 3), m, optional

@@ -50,6 +50,9 @@ class Observation:
         Actual orientation, unit quaternion (w, x, y, z).
     ee_vel_m_s : ndarray, shape (3,), m/s
         Actual linear velocity.
+
+        ``ee_quat`` and ``ee_vel_m_s`` are NaN for a policy whose attribute
+        ``reads_orientation_and_velocity`` is False (the episode skips computing them).
     wrench_n : ndarray, shape (6,), N and N·m
         Measured external wrench in the base frame (sensor model applied), real robot's convention.
     commanded_pos_m : ndarray, shape (3,), m
