@@ -116,6 +116,37 @@ def test_a_policy_may_skip_orientation_and_velocity():
     np.testing.assert_allclose(v_full, dx, atol=2e-4)
 
 
+def test_no_lean_policy_reads_what_it_is_not_given():
+    """Every policy class of the package that declares ``reads_orientation_and_velocity = False``
+    (or inherits it) reads neither ``obs.ee_quat`` nor ``obs.ee_vel_m_s`` anywhere in its own code
+    or its bases' (session 26: the power-plug operator inherited the operator's False, read the
+    velocity as NaN, and never felt the plug bottom out)."""
+    import ast
+    import importlib
+    import inspect
+    import textwrap
+    import pkgutil
+    import poempel_sim
+    lean = []
+    for mod_info in pkgutil.walk_packages(poempel_sim.__path__, "poempel_sim."):
+        mod = importlib.import_module(mod_info.name)
+        for _, cls in inspect.getmembers(mod, inspect.isclass):
+            if cls.__module__ == mod.__name__ and getattr(cls, "reads_orientation_and_velocity", True) is False:
+                lean.append(cls)
+    assert len(lean) >= 3  # the operator, the plan and the replanning policy
+    for cls in lean:
+        for base in cls.__mro__:
+            if base.__module__.startswith("poempel_sim"):
+                tree = ast.parse(textwrap.dedent(inspect.getsource(base)))
+                read = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+                assert not read & {"ee_quat", "ee_vel_m_s"}, f"{cls.__qualname__} reads what it is not given"
+    # the check itself sees such a read: the power-plug operator, which is given both
+    from poempel_sim.experiments.powerplug_row import PowerPlugOperator
+    tree = ast.parse(textwrap.dedent(inspect.getsource(PowerPlugOperator)))
+    assert "ee_vel_m_s" in {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+    assert PowerPlugOperator.reads_orientation_and_velocity is True
+
+
 def test_sensor_noise_is_seeded():
     from poempel_sim.sensing import SensorModelConfig
     sc = SensorModelConfig(noise_std=0.5)

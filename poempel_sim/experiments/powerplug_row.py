@@ -122,6 +122,10 @@ class PowerPlugOperator(Operator):
         When the bottom-out was perceived (before the reaction delay), s.
     """
 
+    #: Unlike the :class:`~.operator.Operator` it extends, it reads the plug's axial speed
+    #: (``ee_vel_m_s``) to tell that the plug has stopped, so the episode must compute it.
+    reads_orientation_and_velocity = True
+
     def __init__(self, target: SocketTarget, rng: np.random.Generator,
                  params: OperatorParams = POWERPLUG_OPERATOR, dt_s: float = 1e-3,
                  seat: BottomOutParams = BottomOutParams()):
