@@ -8,7 +8,7 @@ from click.testing import CliRunner
 from faprodmp import FAProDMP, ProDMP, ProMP, load_demo_csv, load_demos, load_model, resample, save_model
 from faprodmp.cli import COMMANDS, mp
 
-from mp_helpers import fitted_model, require_demos
+from mp_helpers import require_demos
 
 HEADER = (",ee_pos_x,ee_pos_y,ee_pos_z,ee_quat_a,ee_quat_b,ee_quat_c,ee_quat_d,ee_wrench_desired_x,"
           "ee_wrench_desired_y,ee_wrench_desired_z,ee_wrench_desired_torque_x,ee_wrench_desired_torque_y,"
