@@ -140,7 +140,8 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         Called every control step with an :class:`Observation`; returns ``(pos_m, quat)`` or
         ``(pos_m, quat, done)`` for ``plug_tcp``. A policy with the attribute
         ``reads_orientation_and_velocity = False`` is given NaN for ``ee_quat`` and
-        ``ee_vel_m_s``, which saves a Jacobian and a quaternion per step.
+        ``ee_vel_m_s``, which saves a Jacobian and a quaternion per step; the attribute counts
+        on the policy object or its own class, not when inherited.
     seed : int
         Seed of the episode's ``np.random.default_rng`` (sensor noise and bias).
     target_pos_m : ndarray, shape (n, 3), m, optional
@@ -268,7 +269,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     obs = Observation(0.0, 0, x_pos.copy(), _quat_of_mat(x_mat, np.zeros(4)), np.zeros(3), wrench,
                       cmd_p, cmd_q)
     # a policy that reads neither its orientation nor its velocity is spared their ~3 µs per step
-    full_obs = getattr(policy, "reads_orientation_and_velocity", True)
+    full_obs = _reads_orientation_and_velocity(policy)
     if not full_obs:
         obs.ee_quat, obs.ee_vel_m_s = np.full(4, np.nan), np.full(3, np.nan)
     warnings, qpos, qvel = data.warning.number, data.qpos, data.qvel  # views into data
@@ -365,6 +366,21 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
               "final_depth_m": depth, "max_penetration_m": max_pen,
               **({"true_wrench_n": true_log[:steps].copy(), "record_every": record_every}
                  if true_log is not None else {})})
+
+
+def _reads_orientation_and_velocity(policy) -> bool:
+    """Whether the episode must give ``policy`` its ``ee_quat`` and ``ee_vel_m_s``.
+
+    Only the policy object or its own class can declare ``reads_orientation_and_velocity = False``;
+    a subclass does not inherit it. A subclass that reads more than its base (the power-plug
+    operator reads the velocity, its base does not) would otherwise be given NaN without a word,
+    whereas a subclass that forgets to declare it only loses the saving."""
+    if policy is None:
+        return True
+    own = getattr(policy, "__dict__", {})
+    if "reads_orientation_and_velocity" in own:
+        return bool(own["reads_orientation_and_velocity"])
+    return bool(type(policy).__dict__.get("reads_orientation_and_velocity", True))
 
 
 def _force_norm(w) -> float:

@@ -116,9 +116,28 @@ def test_a_policy_may_skip_orientation_and_velocity():
     np.testing.assert_allclose(v_full, dx, atol=2e-4)
 
 
+def test_the_lean_declaration_is_not_inherited():
+    # a subclass may read more than its base, so it is given everything unless it declares otherwise
+    from poempel_sim.experiments.methods import PlanPolicy
+    info = S.scene_info(DEFAULT_CONFIG)
+    seen = []
+
+    class Watching(PlanPolicy):
+        def __call__(self, obs):
+            seen.append(obs.ee_vel_m_s.copy())
+            return super().__call__(obs)
+
+    plan = np.repeat(info.pre_insertion_pos_m[None], 200, axis=0)
+    E.run_episode(DEFAULT_CONFIG, Watching(plan, info.tcp_quat, settle_s=0.0), seed=0, duration_s=0.05)
+    assert seen and all(np.isfinite(v).all() for v in seen)
+    assert E._reads_orientation_and_velocity(PlanPolicy(plan, info.tcp_quat, settle_s=0.0)) is False
+    assert E._reads_orientation_and_velocity(Watching(plan, info.tcp_quat, settle_s=0.0)) is True
+    assert E._reads_orientation_and_velocity(lambda obs: None) is True
+
+
 def test_no_lean_policy_reads_what_it_is_not_given():
     """Every policy class of the package that declares ``reads_orientation_and_velocity = False``
-    (or inherits it) reads neither ``obs.ee_quat`` nor ``obs.ee_vel_m_s`` anywhere in its own code
+    reads neither ``obs.ee_quat`` nor ``obs.ee_vel_m_s`` anywhere in its own code
     or its bases' (session 26: the power-plug operator inherited the operator's False, read the
     velocity as NaN, and never felt the plug bottom out)."""
     import ast
@@ -131,7 +150,7 @@ def test_no_lean_policy_reads_what_it_is_not_given():
     for mod_info in pkgutil.walk_packages(poempel_sim.__path__, "poempel_sim."):
         mod = importlib.import_module(mod_info.name)
         for _, cls in inspect.getmembers(mod, inspect.isclass):
-            if cls.__module__ == mod.__name__ and getattr(cls, "reads_orientation_and_velocity", True) is False:
+            if cls.__module__ == mod.__name__ and cls.__dict__.get("reads_orientation_and_velocity", True) is False:
                 lean.append(cls)
     assert len(lean) >= 3  # the operator, the plan and the replanning policy
     for cls in lean:

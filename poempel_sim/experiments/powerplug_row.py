@@ -123,7 +123,8 @@ class PowerPlugOperator(Operator):
     """
 
     #: Unlike the :class:`~.operator.Operator` it extends, it reads the plug's axial speed
-    #: (``ee_vel_m_s``) to tell that the plug has stopped, so the episode must compute it.
+    #: (``ee_vel_m_s``) to tell that the plug has stopped, so the episode must compute it (the
+    #: episode does not pass a base's False on to a subclass; this says it where it is read).
     reads_orientation_and_velocity = True
 
     def __init__(self, target: SocketTarget, rng: np.random.Generator,
