@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from poempel_sim.cli import main
+from poempel_sim.experiments.methods import METHODS
 from poempel_sim.signals import Terminated, sigterm_raises
 
 
@@ -64,7 +65,9 @@ def test_sigterm_during_evaluate_stops_the_workers_and_keeps_the_finished_tasks(
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     try:
         deadline = time.monotonic() + 240
-        while not list(out.glob("cache/*/*/*/seed0/*.json")):
+        # a whole task: the parent stores its methods one file at a time and counts the task
+        # after the last, so a signal between two files leaves a task it does not count
+        while not any(len(list(d.glob("*.json"))) == len(METHODS) for d in out.glob("cache/*/*/*/seed0")):
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no task finished within 240 s"
             time.sleep(0.2)
