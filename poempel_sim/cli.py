@@ -7,6 +7,7 @@ stays one way (config -> parts -> meshes -> scene -> episodes -> results).
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 # One BLAS thread: with several, the summation order of NumPy's matrix products varies between runs,
@@ -29,14 +30,17 @@ from poempel_sim.signals import Terminated, sigterm_raises
 class _Root(click.Group):
     """Root group: an OSError that escapes a command (a path that cannot be read, created or
     written) becomes one line, and usage errors print as one line too (no Usage: block). SIGTERM
-    stops a command as Ctrl-C does, cleaning up on the way, and is reported in one line
-    (:mod:`poempel_sim.signals`)."""
+    stops a command as Ctrl-C does, cleaning up on the way (:mod:`poempel_sim.signals`). Either is
+    reported in one line, with the exit status a shell gives for the signal (130 for Ctrl-C, 143
+    for SIGTERM)."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
         except Terminated:  # a command that says what it kept has turned this into its own message
-            raise _TerminatedError() from None
+            raise _StoppedError(terminated=True) from None
+        except KeyboardInterrupt:  # Ctrl-C; click would print "Aborted!" and exit with 1
+            raise _StoppedError(terminated=False) from None
         except OSError as e:  # reading or writing a path; the library says what it was doing otherwise
             what = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else (str(e) or type(e).__name__)
             raise click.ClickException(f"cannot use a path ({what}); check that inputs exist and give --out "
@@ -61,12 +65,14 @@ class _Root(click.Group):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
-class _TerminatedError(click.ClickException):
-    exit_code = Terminated.exit_code
+class _StoppedError(click.ClickException):
+    """Ctrl-C or SIGTERM that no command turned into its own message of what it kept."""
 
-    def __init__(self):
-        super().__init__("terminated (SIGTERM) before the command finished; the files it wrote are complete "
-                         "(each is written whole or not at all), so run the same command again to finish")
+    def __init__(self, terminated: bool):
+        super().__init__(f"{'terminated (SIGTERM)' if terminated else 'interrupted (Ctrl-C)'} before the command "
+                         "finished; the files it wrote are complete (each is written whole or not at all), so "
+                         "run the same command again to finish")
+        self.exit_code = Terminated.exit_code if terminated else 128 + signal.SIGINT
 
 
 @click.group(cls=_Root, context_settings={"help_option_names": ["-h", "--help"]})

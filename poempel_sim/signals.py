@@ -40,3 +40,30 @@ def _raise_terminated(signum, frame) -> None:
     # one starts the cleanup, which a second must not cut short.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise Terminated()
+
+
+@contextlib.contextmanager
+def signals_deferred(signums=(signal.SIGINT, signal.SIGTERM)):
+    """Within the block, Ctrl-C (SIGINT) and SIGTERM wait: each one that arrives is delivered when the
+    block ends, to the handler that was in place before it.
+
+    For a few renames that must all happen or none (publishing a run's files): a signal in the middle
+    would leave some files of the new run beside some of the old one. Keep the block short, since a
+    user's Ctrl-C is not felt until it ends. Outside the main thread the block runs unchanged.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+
+    def note(signum, frame):
+        pending.append(signum)
+
+    previous = {s: signal.signal(s, note) for s in signums}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        for s in dict.fromkeys(pending):  # once each, in the order they came
+            signal.raise_signal(s)

@@ -1,5 +1,7 @@
 """Table I rendering and writing; the toy physics' documented behaviour."""
 import json
+import os
+import signal
 
 import numpy as np
 
@@ -7,6 +9,7 @@ from poempel_sim.experiments import toy1d
 from poempel_sim.experiments.metrics import cell
 import pytest
 
+from poempel_sim.experiments import table
 from poempel_sim.experiments.table import staged_directory, write_table1
 
 
@@ -109,6 +112,29 @@ def test_a_failed_staged_run_leaves_the_earlier_files(tmp_path):
             raise KeyboardInterrupt
     assert _files(tmp_path) == {"table1.md": "earlier\n"}
     assert [p.name for p in tmp_path.iterdir()] == ["table1.md"]
+
+
+def test_a_ctrl_c_while_publishing_waits_until_every_file_is_in_place(tmp_path, monkeypatch):
+    """The publish is one rename per file; a Ctrl-C between two of them used to leave the first
+    file of the new run beside the second file of the old one."""
+    for name in ("a.md", "b.md", "c.md"):
+        (tmp_path / name).write_text("earlier\n")
+    real, moved = table.replace_tree, []
+
+    def replace_then_ctrl_c(src, dest):
+        moved.append(dest.name)
+        if len(moved) == 1:
+            os.kill(os.getpid(), signal.SIGINT)  # Python would raise at the next bytecode
+        return real(src, dest)
+
+    monkeypatch.setattr(table, "replace_tree", replace_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):  # delivered once the last file is in place
+        with staged_directory(tmp_path) as stage:
+            for name in ("a.md", "b.md", "c.md"):
+                (stage / name).write_text("new\n")
+    assert moved == ["a.md", "b.md", "c.md"]
+    assert _files(tmp_path) == {"a.md": "new\n", "b.md": "new\n", "c.md": "new\n"}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_a_failed_staged_run_into_a_new_folder_leaves_no_folder(tmp_path):

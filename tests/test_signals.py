@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 from poempel_sim.cli import main
 from poempel_sim.experiments.methods import METHODS
-from poempel_sim.signals import Terminated, sigterm_raises
+from poempel_sim.signals import Terminated, signals_deferred, sigterm_raises
 
 
 def test_sigterm_raises_terminated_once_and_the_handler_is_restored():
@@ -50,6 +50,37 @@ def test_sigterm_during_cad_leaves_whole_files_and_says_so_in_one_line(tmp_path,
     # files are written in sorted order: the first one is in place, the second one's temporary is gone
     assert [p.name for p in (tmp_path / "3A0077").iterdir()] == ["assembly.md"]
     assert (tmp_path / "3A0077" / "assembly.md").read_text().startswith("#")
+
+
+def test_ctrl_c_during_cad_says_so_in_one_line_with_status_130(tmp_path, monkeypatch):
+    """Until session 27 click printed "Aborted!" and the status was 1, which a script cannot tell
+    from a failure."""
+    real_fsync, calls = os.fsync, []
+
+    def fsync_then_ctrl_c(fd):
+        calls.append(fd)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync_then_ctrl_c)
+    res = CliRunner().invoke(main, ["cad", "3A0077", "--part", "plug", "--out", str(tmp_path)])
+    assert res.exit_code == 130
+    assert res.output.strip() == ("Error: interrupted (Ctrl-C) before the command finished; the files it wrote "
+                                  "are complete (each is written whole or not at all), so run the same "
+                                  "command again to finish")
+    assert [p.name for p in (tmp_path / "3A0077").iterdir()] == ["assembly.md"]
+
+
+def test_signals_deferred_holds_sigterm_until_the_block_ends():
+    order = []
+    with pytest.raises(Terminated):
+        with sigterm_raises():
+            with signals_deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                order.append("after the signal")  # reached: the signal waits
+            order.append("not reached")
+    assert order == ["after the signal"]
 
 
 VARIANTS = "(000077|400077|800077|C00077|202E77)"  # 10 tasks of the 1-D model, 2 jobs at least

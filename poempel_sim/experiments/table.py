@@ -15,6 +15,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from poempel_cad.export import replace_tree, write_bytes_atomic
+from poempel_sim.signals import signals_deferred
 
 from .methods import METHODS
 from .metrics import cell
@@ -40,7 +41,10 @@ def staged_directory(out_dir: str | os.PathLike):
     in ``out_dir`` are left alone. When the block raises, the staging folder is removed and
     ``out_dir`` keeps the earlier run's complete set: a failed or interrupted run never leaves a
     table beside figures or demonstrations of another run, and the folders this call created for
-    ``out_dir`` are removed again if they are empty.
+    ``out_dir`` are removed again if they are empty. The files are published one rename at a time;
+    a Ctrl-C or SIGTERM that arrives meanwhile is held until the last one is in place
+    (:func:`poempel_sim.signals.signals_deferred`), so only a crash of the machine within those
+    renames could leave a mixture (each file still whole).
     """
     out = Path(out_dir)
     created = [d for d in (out, *out.parents) if not d.exists()]  # deepest first
@@ -49,9 +53,10 @@ def staged_directory(out_dir: str | os.PathLike):
     published = False
     try:
         yield stage
-        for item in sorted(stage.iterdir()):
-            replace_tree(item, out / item.name)
-        published = True
+        with signals_deferred():  # a Ctrl-C here waits until every file is in place
+            for item in sorted(stage.iterdir()):
+                replace_tree(item, out / item.name)
+            published = True
     finally:
         shutil.rmtree(stage, ignore_errors=True)
         for d in created if not published else ():
