@@ -44,12 +44,15 @@ def subset(n: int) -> list[str]:
     experiment shares its demonstrations (:func:`~poempel_sim.experiments.sweep._share_training`:
     the four stiffness levels of one layout, orientation and grid position), the groups spread
     over the list so that families mix. Whole groups make the subset collect demonstrations as
-    often per variant as the full sweep does, so the extrapolation holds for that part too."""
+    often per variant as the full sweep does, so the extrapolation holds for that part too. They
+    are returned in the documented list's order, the order ``poempel evaluate --variants all``
+    gives the sweep, so that ``--variants 64`` runs, and draws its heatmap, as that command does."""
     tasks = [{"variant": v, "experiment": "force", "seed": 0, "settings": S.SweepSettings()} for v in S.all_variants()]
     groups = sorted((sorted(t["variant"] for t in g) for g in S._share_training(tasks)),
                     key=lambda g: S.all_variants().index(g[0]))
     k = max(1, min(len(groups), round(n / len(groups[0]))))
-    return [v for i in range(k) for v in groups[i * len(groups) // k]]
+    chosen = {v for i in range(k) for v in groups[i * len(groups) // k]}
+    return [v for v in S.all_variants() if v in chosen]
 
 
 def _rows_json(res) -> str:
