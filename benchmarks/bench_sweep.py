@@ -63,9 +63,9 @@ def _timed_sweep(label: str, variants, out, be, workers: int, **kw):
     """``run_sweep`` with a progress line on stderr (a full sweep takes most of an hour); returns
     the result and its wall time, s."""
     with Progress(1, label) as bar:
-        def progress(done, total, text):
+        def progress(done, total, text, fraction):
             bar.total = total
-            bar.update(1, text)
+            bar.update(1, text, fraction)
 
         t0 = time.perf_counter()
         res = S.run_sweep(variants, out, be.run_fn, be.target_fn, workers=workers, progress=progress, **kw)

@@ -55,6 +55,7 @@ class Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.min_interval_s = min_interval_s
         self.n = 0
+        self.fraction: float | None = None  # of the work, when items differ in cost
         self.t0 = time.monotonic()
         self._last_print = -float("inf")
 
@@ -66,7 +67,9 @@ class Progress:
         s = f"{self.desc}: {self.n}/{self.total}  {format_duration(el)}"
         if 0 < self.n < self.total:
             rate = self.n / el if el > 0 else float("inf")
-            s += f"  {rate:.2g} it/s  ETA {format_duration((self.total - self.n) / rate)}"
+            f = self.fraction
+            left = (self.total - self.n) / rate if f is None else el * (1.0 - f) / f if f > 0 else float("inf")
+            s += f"  {rate:.2g} it/s  ETA {format_duration(left)}"
         return f"{s}  {text}".rstrip()
 
     def _emit(self, text: str, force: bool = False) -> None:
@@ -87,8 +90,14 @@ class Progress:
         if self.tty:
             self._emit(text)
 
-    def update(self, n: int = 1, text: str = "") -> None:
-        """Advance by ``n`` items; ``text`` describes the item just finished."""
+    def update(self, n: int = 1, text: str = "", fraction: float | None = None) -> None:
+        """Advance by ``n`` items; ``text`` describes the item just finished.
+
+        ``fraction``, when the items differ in cost: the part of the whole work done now (0–1),
+        from which the ETA is told instead of from the count of items.
+        """
+        if fraction is not None:
+            self.fraction = float(fraction)
         self.n += n
         self._emit(text, force=self.n >= self.total)
 

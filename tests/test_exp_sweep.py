@@ -93,6 +93,28 @@ def test_the_error_ratio_per_variant_is_fa_prodmps_mean_error_over_the_best_base
     assert f"| 2. Vertical force adaptation | {errs['FA-ProDMP'] / errs[best]:.2f} |" in res.paths["success_md"].read_text()
 
 
+def test_progress_counts_the_work_of_each_task():
+    """A position task runs 2 test setups and its own 2 × 7 demonstrations; a force task 1 setup
+    and a quarter of the 2 × 7 demonstrations its group of four collects once."""
+    st = S.SweepSettings()
+    task = {"methods": list(METHODS), "settings": st, "variant": "3A0077"}
+    assert S.task_work({**task, "experiment": "position"}) == 2 * 7 * 2 + 14
+    assert S.task_work({**task, "experiment": "force"}, share=4) == 1 * 7 * 2 + 14 / 4
+
+
+def test_the_sweep_reports_the_fraction_of_its_work_done(tmp_path):
+    seen = []
+    S.run_sweep(["360077", "D60077"], tmp_path, toy1d.run_episode, toy_socket_target, seeds=(0,),
+                experiments=("force", "position"), methods=("CIC",), settings=SMALL, workers=1,
+                progress=lambda done, total, text, fraction: seen.append((done, total, fraction)))
+    assert [d for d, _, _ in seen] == [1, 2, 3, 4] and {t for _, t, _ in seen} == {4}
+    fractions = [f for _, _, f in seen]
+    assert fractions == sorted(fractions) and fractions[-1] == pytest.approx(1.0)
+    # the two force tasks share their demonstrations: 1 + 4/2 episodes each; the position tasks 2 + 4
+    steps = np.diff([0.0, *fractions]) * (2 * 3 + 2 * 6)
+    assert sorted(steps.round(9)) == [3, 3, 6, 6]
+
+
 @pytest.mark.slow
 def test_local_processes(tmp_path):
     # 3A0077 trains on other setups than the two others: two jobs, so two worker processes

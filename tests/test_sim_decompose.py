@@ -331,6 +331,24 @@ def test_progress_tty_redraws_one_line_and_quiet_mode_is_silent():
     assert q.getvalue() == ""
 
 
+def test_progress_tells_the_time_left_from_the_work_done_when_given(monkeypatch):
+    """Items of unequal cost: 1 of 4 done after 10 s but with 0.1 of the work, 90 s are left (by
+    the count of items it would say 30 s)."""
+    from poempel_sim import progress as PR
+    clock = [100.0]
+    monkeypatch.setattr(PR.time, "monotonic", lambda: clock[0])
+    s = io.StringIO()
+    p = Progress(4, "sweep", stream=s, min_interval_s=0)
+    clock[0] = 110.0
+    p.update(1, "short")
+    p.update(0, "", fraction=0.1)
+    clock[0] = 150.0
+    p.update(1, "long", fraction=0.5)
+    first, by_work, half = s.getvalue().splitlines()
+    assert first.endswith("ETA 30.0 s  short") and by_work.endswith("ETA 1:30")
+    assert half.endswith("ETA 50.0 s  long")  # 50 s for half the work: 50 s more
+
+
 def test_format_duration():
     assert [format_duration(x) for x in (0.04, 59.9, 75, 3725)] == ["0.0 s", "59.9 s", "1:15", "1:02:05"]
 

@@ -292,10 +292,10 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
 
     finished = [0, None]
 
-    def progress(done, total, text):
+    def progress(done, total, text, fraction):
         finished[:] = [done, total]
         bar.total = total
-        bar.update(1, text)
+        bar.update(1, text, fraction)
 
     try:
         res = run_sweep(variants, out, be.run_fn, be.target_fn, seeds=seed_list, workers=workers,

@@ -237,6 +237,23 @@ def _share_training(tasks: list) -> list:
     return sorted(groups.values(), key=len, reverse=True)
 
 
+def task_work(task: dict, share: int = 1) -> float:
+    """What a task costs, in episodes, for the progress line's estimate of the time left.
+
+    Its executions (test setups × executions per method × methods) plus its part of the
+    demonstrations (training setups × demonstrations, over the ``share`` tasks of its job that
+    collect them once). A position task has two test setups and its own demonstrations, a force
+    task one test setup and a quarter of its group's: 84 against 38.5 episodes at the defaults.
+    The memos and the discarded attempts are not foreseen, so this is an estimate (session 26's
+    sweep spent 2.7 times as long on a position task as on a force task); counting tasks alone,
+    the line read "ETA 18 min" with 45 min to go once the force tasks were done.
+    """
+    s = task["settings"]
+    d = design(task["experiment"], task["variant"], s.n_demos)
+    n_methods = len(task["methods"]) + len(task.get("contenders", ()))
+    return len(d.test) * s.n_exec * n_methods + sum(n for _, n in d.train) / share
+
+
 def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
     """One (variant, experiment, seed) for some methods; runs in a worker. Returns rows per method."""
     from poempel_sim.episode_types import SimulationDiverged
@@ -329,7 +346,9 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
         Local processes (spawn); default ``os.cpu_count()``; 1 runs in this process.
     scheduler : str, optional
         Address of a running Dask distributed scheduler; the tasks then run there.
-    progress : callable(done, total, text), optional
+    progress : callable(done, total, text, fraction), optional
+        Called as each task is stored: tasks done and to do in this run, the task's name, and the
+        fraction of this run's work done (:func:`task_work`), from which a time left can be told.
     reuse_open_loop : bool
         :class:`.openloop.OpenLoopMemo` (default; the same rows, fewer simulations) or not.
     contenders : sequence of :class:`.contenders.Contender`
@@ -362,16 +381,20 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
                           "reuse_open_loop": bool(reuse_open_loop)})
     total = len(tasks)
     done = 0
+    jobs = _share_training(tasks)
+    work = {(t["variant"], t["experiment"], t["seed"]): task_work(t, len(job)) for job in jobs for t in job}
+    total_work, work_done = sum(work.values()), 0.0
 
     def _finish(r):
-        nonlocal done
+        nonlocal done, work_done
         res.computed += _store(out_dir, digest, r, keys)
         done += 1
+        t = r["task"]
+        work_done += work[(t["variant"], t["experiment"], t["seed"])]
         if progress:
-            t = r["task"]
-            progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}")
+            progress(done, total, f"{t['variant']} {t['experiment']} seed {t['seed']}",
+                     min(1.0, work_done / total_work))
 
-    jobs = _share_training(tasks)
     if tasks:
         if scheduler:
             try:
