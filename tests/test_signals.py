@@ -32,44 +32,30 @@ def test_sigterm_raises_terminated_once_and_the_handler_is_restored():
     assert isinstance(Terminated(), KeyboardInterrupt) and Terminated.exit_code == 143
 
 
-def test_sigterm_during_cad_leaves_whole_files_and_says_so_in_one_line(tmp_path, monkeypatch):
+@pytest.mark.parametrize("signum, status, what", [
+    (signal.SIGTERM, 143, "terminated (SIGTERM)"),
+    # until session 27 click printed "Aborted!" with status 1, which a script cannot tell from a failure
+    (signal.SIGINT, 130, "interrupted (Ctrl-C)"),
+])
+def test_a_signal_during_cad_leaves_whole_files_and_says_so_in_one_line(tmp_path, monkeypatch, signum, status,
+                                                                         what):
     real_fsync, calls = os.fsync, []
 
-    def fsync_then_sigterm(fd):
+    def fsync_then_signal(fd):
         calls.append(fd)
         if len(calls) == 2:  # while the second file is being written, before it is moved into place
-            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), signum)
         real_fsync(fd)
 
-    monkeypatch.setattr(os, "fsync", fsync_then_sigterm)
+    monkeypatch.setattr(os, "fsync", fsync_then_signal)
     res = CliRunner().invoke(main, ["cad", "3A0077", "--part", "plug", "--out", str(tmp_path)])
-    assert res.exit_code == 143
-    assert res.output.strip() == ("Error: terminated (SIGTERM) before the command finished; the files it wrote "
+    assert res.exit_code == status
+    assert res.output.strip() == (f"Error: {what} before the command finished; the files it wrote "
                                   "are complete (each is written whole or not at all), so run the same "
                                   "command again to finish")
     # files are written in sorted order: the first one is in place, the second one's temporary is gone
     assert [p.name for p in (tmp_path / "3A0077").iterdir()] == ["assembly.md"]
     assert (tmp_path / "3A0077" / "assembly.md").read_text().startswith("#")
-
-
-def test_ctrl_c_during_cad_says_so_in_one_line_with_status_130(tmp_path, monkeypatch):
-    """Until session 27 click printed "Aborted!" and the status was 1, which a script cannot tell
-    from a failure."""
-    real_fsync, calls = os.fsync, []
-
-    def fsync_then_ctrl_c(fd):
-        calls.append(fd)
-        if len(calls) == 2:
-            os.kill(os.getpid(), signal.SIGINT)
-        real_fsync(fd)
-
-    monkeypatch.setattr(os, "fsync", fsync_then_ctrl_c)
-    res = CliRunner().invoke(main, ["cad", "3A0077", "--part", "plug", "--out", str(tmp_path)])
-    assert res.exit_code == 130
-    assert res.output.strip() == ("Error: interrupted (Ctrl-C) before the command finished; the files it wrote "
-                                  "are complete (each is written whole or not at all), so run the same "
-                                  "command again to finish")
-    assert [p.name for p in (tmp_path / "3A0077").iterdir()] == ["assembly.md"]
 
 
 def test_signals_deferred_holds_sigterm_until_the_block_ends():
