@@ -249,6 +249,22 @@ class CartesianImpedance:
         elif data is not None:
             self.q_null = data.qpos[self._qpos].copy()
 
+    def carried_state(self) -> dict:
+        """What the controller carries from one tick to the next (copies): the rate limiter's last
+        torque, the target filter and the null-space reference. :meth:`restore_state` puts it back,
+        so that an episode can go on from a saved point bit for bit."""
+        def cp(a):
+            return None if a is None else np.array(a, dtype=float)
+        return {"tau_prev": self.limiter.prev.copy(), "xf": cp(self._xf), "qf": cp(self._qf),
+                "q_null": cp(self.q_null)}
+
+    def restore_state(self, state: dict) -> None:
+        """Put back what :meth:`carried_state` returned (copies are taken)."""
+        self.limiter.prev[:] = state["tau_prev"]
+        self._xf = None if state["xf"] is None else np.array(state["xf"], dtype=float)
+        self._qf = None if state["qf"] is None else np.array(state["qf"], dtype=float)
+        self.q_null = None if state["q_null"] is None else np.array(state["q_null"], dtype=float)
+
     def compute(self, data: mujoco.MjData, x_d_pos, x_d_quat, *, write_ctrl: bool = True):
         """Joint torques for the target pose.
 

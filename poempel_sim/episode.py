@@ -48,6 +48,7 @@ not thread-safe: run parallel episodes in separate processes.
 """
 from __future__ import annotations
 
+import copy
 import functools
 import math
 import time
@@ -72,6 +73,32 @@ DEFAULT_DURATION_S = 1.0
 #: Control steps of sensor noise drawn at a time (the episode's generator serves nothing else, so
 #: this changes no measurement; :class:`~poempel_sim.sensing.SensorModel`).
 NOISE_BLOCK = 1000
+#: MuJoCo's state that fixes every later step (positions, velocities, actuation, controls, applied
+#: forces, mocap, the solver's warm start and the time): what a resumed episode goes on from.
+_RESUME_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+@dataclass
+class ResumePoint:
+    """Where an episode stopped, for another episode to go on from (``run_episode(resume_from=)``).
+
+    Attributes
+    ----------
+    physics : ndarray
+        ``mj_getState(..., mjSTATE_INTEGRATION)`` after the last step.
+    controller : dict
+        :meth:`~poempel_sim.control.CartesianImpedance.carried_state` after the last step.
+    detector : object
+        A copy of the click detector after the last step.
+    clicks : list of ClickEvent
+    max_penetration_m : float, m
+    """
+
+    physics: np.ndarray
+    controller: dict
+    detector: object
+    clicks: list
+    max_penetration_m: float
 
 
 @dataclass
@@ -130,7 +157,8 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
                 target_pos_m=None, target_quat=None, duration_s: float | None = None,
                 controller: str = "cartesian", controller_config=None, sensor_config=None,
                 decomposer: str = "exact", record_every: int = 1, start_pos_m=None,
-                keep_true_wrench: bool = False) -> EpisodeResult:
+                keep_true_wrench: bool = False, keep_resume_point: bool = False,
+                resume_from: EpisodeResult | None = None) -> EpisodeResult:
     """Run one episode from the ``home`` keyframe (pre-insertion pose), or from ``start_pos_m``.
 
     Parameters
@@ -169,6 +197,19 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         Also keep the wrench before the sensor model, at every control step, in
         ``info["true_wrench_n"]`` (shape (steps, 6), N and N·m), so that :func:`resense` can give
         the same episode measured with another seed's noise.
+    keep_resume_point : bool
+        Also keep, in ``info["resume_point"]``, the :class:`ResumePoint` after the last step
+        (needs ``keep_true_wrench``, ``record_every`` 1 and the ``cartesian`` controller).
+    resume_from : EpisodeResult, optional
+        An episode of the same setup and settings, run with ``keep_resume_point``, whose commands
+        were this policy's for every one of its steps. This episode starts where it stopped and
+        simulates only the steps after; its first steps are that episode's, measured by this
+        episode's own sensor and seed. Physics is deterministic and the sensor does not act on it,
+        so the result is bit for bit the one of running every step, *provided that* the policy
+        would have sent the same commands and does not read what it was given before (an
+        open-loop plan). The caller checks the commands (:class:`~poempel_sim.experiments.
+        openloop.OpenLoopMemo`: a CIC replay of a demonstration on the demonstration's own setup);
+        ``tests/test_sim_episode.py`` checks the bits.
 
     Returns
     -------
@@ -193,6 +234,12 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         raise ValueError(f"record_every must be >= 1, got {record_every}")
     if policy is not None and target_pos_m is not None:
         raise ValueError("give either a policy or a target trajectory, not both")
+    if (keep_resume_point or resume_from is not None) and (controller != "cartesian" or record_every != 1
+                                                           or not keep_true_wrench):
+        raise ValueError("keep_resume_point and resume_from need controller='cartesian', record_every=1 "
+                         "and keep_true_wrench=True")
+    if resume_from is not None and ("resume_point" not in resume_from.info or resume_from.config != cfg.code):
+        raise ValueError(f"resume_from must be an episode of {cfg.code} run with keep_resume_point=True")
     hits_before = _compiled.cache_info().hits
     cs = compiled_scene(cfg, decomposer, controller)
     compile_s = 0.0 if _compiled.cache_info().hits > hits_before else cs.compile_s
@@ -281,7 +328,24 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
     wall0 = time.perf_counter()
     steps = 0
     r = 0
-    for k in range(n):
+    if resume_from is not None:
+        rp, steps = resume_from.info["resume_point"], int(resume_from.info["steps"])
+        if steps >= n:
+            raise ValueError(f"resume_from has {steps} steps, not fewer than this episode's {n}")
+        mujoco.mj_setState(model, data, rp.physics, _RESUME_STATE)
+        ctl.restore_state(rp.controller)
+        detector = copy.deepcopy(rp.detector)
+        clicks, max_pen, r = list(rp.clicks), rp.max_penetration_m, steps
+        t_log[:r], cmd_pos[:r], cmd_quat[:r] = resume_from.t_s, resume_from.commanded_pos_m, resume_from.commanded_quat
+        act_pos[:r], act_quat[:r] = resume_from.actual_pos_m, resume_from.actual_quat
+        true_log[:r] = resume_from.info["true_wrench_n"]
+        for j in range(r):  # this episode's sensor over the first steps, as if it had measured them
+            wrench = smodel.step(true_log[j])
+            wrench_log[j] = wrench
+            f = _force_norm(wrench)
+            if f > peak_force:
+                peak_force = f
+    for k in range(steps, n):
         t = k * control_dt
         # 1. command
         if policy is not None:
@@ -351,6 +415,12 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
         if done:
             break
     wall = time.perf_counter() - wall0
+    resume_point = {}
+    if keep_resume_point:  # before mj_forward, which rewrites what the next mj_step1 would compute
+        physics = np.empty(mujoco.mj_stateSize(model, _RESUME_STATE))
+        mujoco.mj_getState(model, data, physics, _RESUME_STATE)
+        resume_point["resume_point"] = ResumePoint(physics, ctl.carried_state(), copy.deepcopy(detector),
+                                                   list(clicks), max_pen)
     mujoco.mj_forward(model, data)
     final_pos = x_pos.copy()
     depth = _depth(final_pos, s_pos, s_mat)
@@ -365,7 +435,7 @@ def run_episode(config: str | Config, policy: Policy | None = None, seed: int = 
               "controller": controller, "decomposer": decomposer, "compile_s": compile_s,
               "final_depth_m": depth, "max_penetration_m": max_pen,
               **({"true_wrench_n": true_log[:steps].copy(), "record_every": record_every}
-                 if true_log is not None else {})})
+                 if true_log is not None else {}), **resume_point})
 
 
 def _reads_orientation_and_velocity(policy) -> bool:

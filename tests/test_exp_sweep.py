@@ -224,7 +224,7 @@ def test_the_report_counts_the_seats_that_clicked_during_the_hold(tmp_path):
 
 def test_an_interrupted_evaluate_says_in_one_line_what_it_kept(tmp_path, monkeypatch):
     def interrupted_sweep(variants, out_dir, run_fn, target_fn, *, progress=None, **kw):
-        progress(1, 10, "360077 force seed 0")
+        progress(1, 10, "360077 force seed 0", 0.1)
         raise KeyboardInterrupt
 
     monkeypatch.setattr(S, "run_sweep", interrupted_sweep)

@@ -109,3 +109,35 @@ def test_protocol_simulates_each_mean_plan_once_per_test_setup():
     plain = protocol.run_experiment("force", "D60077", 0, run, toy_socket_target, methods=("ProMP",),
                                     n_demos=2, n_exec=3, reuse_open_loop=False)
     assert plain.extras["executions_reused"] == {"ProMP": 0}
+
+
+def test_a_replay_on_the_demonstrations_own_setup_goes_on_from_its_end_bit_for_bit():
+    """CIC replays a demonstration on the setup it was recorded on: the same commands, so the same
+    physics until the demonstration ended. The memo starts the replay there and simulates only its
+    settle time; every array and outcome equals the replay simulated from the start, with its own
+    seed's measurement."""
+    import functools
+
+    from poempel_sim.experiments.hyper import HYPER
+    from poempel_sim.experiments.operator import record_demonstration
+    be = resolve("mujoco")
+    keep = functools.partial(be.run_fn, keep_true_wrench=True, keep_resume_point=True)
+    demo = record_demonstration(CONFIG, 3, keep, be.target_fn)
+    assert demo.success and len(demo.episode.clicks) >= 3  # it clicked through the grooves
+    replay = PlanPolicy(demo.pos_m, demo.quat[-1], HYPER.settle_s)
+    memo = OpenLoopMemo(be.run_fn, [demo])
+    resumed = memo(CONFIG, replay, 21, duration_s=20.0)
+    assert (memo.simulated, memo.resumed) == (1, 1)
+    assert resumed.info["steps"] - len(demo.t_s) == round(HYPER.settle_s / 1e-3)
+    fresh = be.run_fn(CONFIG, replay, 21, duration_s=20.0, keep_true_wrench=True)
+    _same(resumed, fresh)
+    for f in ("t_s", "commanded_pos_m", "commanded_quat", "actual_quat"):
+        np.testing.assert_array_equal(getattr(resumed, f), getattr(fresh, f))
+    np.testing.assert_array_equal(resumed.info["true_wrench_n"], fresh.info["true_wrench_n"])
+    for k in ("steps", "final_depth_m", "max_penetration_m"):
+        assert resumed.info[k] == fresh.info[k]
+    assert resumed.target_groove == fresh.target_groove and resumed.success == fresh.success
+    # another setup, or a plan that is not the demonstration's, is simulated from the start
+    other = PlanPolicy(demo.pos_m[:-1], demo.quat[-1], HYPER.settle_s)
+    memo(CONFIG, other, 22, duration_s=20.0)
+    assert (memo.simulated, memo.resumed) == (2, 1)

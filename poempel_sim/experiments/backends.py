@@ -78,6 +78,8 @@ def scene_resense(result, seed: int):
 
 #: Lets :class:`.openloop.OpenLoopMemo` reuse the physics of open-loop executions.
 scene_episode.resense = scene_resense
+#: ... and go on from where a demonstration stopped (``run_episode``'s ``resume_from``).
+scene_episode.resumes = True
 
 
 @dataclass(frozen=True)

@@ -11,21 +11,36 @@ execution the same episode measured with its own seed
 (``tests/test_openloop_memo.py``); in the sweep this skips about a third of the executions.
 
 FA-ProDMP reads the measured force, so its executions are always simulated.
+
+A CIC execution that replays a demonstration on the setup it was recorded on sends, step for step,
+the commands the operator sent, so its physics is the demonstration's until the demonstration
+ended; the replay then holds the last command for its settle time. Given the demonstrations
+(``OpenLoopMemo(run_fn, demos=...)``, recorded with ``keep_resume_point``), the memo starts such
+an execution where its demonstration stopped (``run_episode(resume_from=...)``) and simulates only
+the hold: in the documented sweep 525 of the 1274 CIC executions, each about 5 s of physics
+shorter. The rows are bit-identical again (``tests/test_openloop_memo.py``).
 """
 from __future__ import annotations
 
 import functools
 import hashlib
 
+import numpy as np
+
 from poempel_sim.episode_types import SimulationDiverged
 
 from .methods import PlanPolicy
 
 
-def _base(fn):
+def unwrap(fn):
+    """The function under any ``functools.partial`` around ``fn``."""
     while isinstance(fn, functools.partial):
         fn = fn.func
     return fn
+
+
+def _digest(a) -> str:
+    return hashlib.sha256(np.ascontiguousarray(a, dtype=float).tobytes()).hexdigest()
 
 
 def _plan_key(config: str, policy, duration_s) -> tuple | None:
@@ -46,19 +61,34 @@ class OpenLoopMemo:
         ``run_fn(config, policy, seed, duration_s=...) -> EpisodeResult``. The memo is used only
         when the episode function (under any ``functools.partial``) has a ``resense(result,
         seed)`` attribute and accepts ``keep_true_wrench=True``; otherwise every call is passed on.
+    demos : sequence of Demonstration
+        The experiment's demonstrations. Used when the episode function also has ``resumes =
+        True`` (it accepts ``resume_from``) and a demonstration's episode kept its resume point.
 
     Attributes
     ----------
     simulated, reused : int
         Open-loop episodes simulated and episodes given from the memo.
+    resumed : int
+        Of the simulated ones, those that went on from the end of their demonstration.
     """
 
-    def __init__(self, run_fn):
+    def __init__(self, run_fn, demos=()):
         self.run_fn = run_fn
-        self._resense = getattr(_base(run_fn), "resense", None)
+        self._resense = getattr(unwrap(run_fn), "resense", None)
         self._episodes: dict = {}
+        self._prefixes: dict = {}
+        if self._resense is not None and getattr(unwrap(run_fn), "resumes", False):
+            for d in demos:
+                ep = getattr(d, "episode", None)
+                if ep is None or "resume_point" not in ep.info or not len(ep.commanded_quat):
+                    continue
+                q = ep.commanded_quat
+                if np.all(q == q[-1]):  # a plan has one orientation; the operator's is constant
+                    self._prefixes[(str(d.config), _digest(ep.commanded_pos_m), q[-1].tobytes())] = ep
         self.simulated = 0
         self.reused = 0
+        self.resumed = 0
 
     def __call__(self, config, policy, seed, *, duration_s=None):
         key = _plan_key(config, policy, duration_s) if self._resense is not None else None
@@ -67,8 +97,13 @@ class OpenLoopMemo:
         hit = self._episodes.get(key)
         if hit is None:
             self.simulated += 1
+            kw = {"keep_true_wrench": True}
+            prefix = self._prefixes.get((str(config), _digest(policy.plan_pos_m), policy.quat.tobytes()))
+            if prefix is not None:  # a replay of this demonstration on its own setup: go on from its end
+                kw["resume_from"] = prefix
+                self.resumed += 1
             try:
-                ep = self.run_fn(config, policy, seed, duration_s=duration_s, keep_true_wrench=True)
+                ep = self.run_fn(config, policy, seed, duration_s=duration_s, **kw)
             except SimulationDiverged as e:
                 self._episodes[key] = (int(seed), str(e))
                 raise

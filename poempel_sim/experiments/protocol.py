@@ -34,7 +34,7 @@ from .contenders import check_names, executions
 from .demomemo import DemonstrationMemo
 from .hyper import HYPER, MethodHyperParams
 from .metrics import distribution_data, drawn_demo_fields, run_execution, trace
-from .openloop import OpenLoopMemo
+from .openloop import OpenLoopMemo, unwrap
 from .operator import OperatorParams, collect_demonstrations
 
 #: Table I's base setup: level-3 plug (soft), four grooves 2.5 mm apart with the third as target (so
@@ -173,8 +173,12 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
     demo_rng, *method_rngs = root.spawn(1 + len(M.METHODS))
     demos, discarded = [], []
     collect = collect_demonstrations if demo_memo is None else demo_memo.collect
+    demo_fn = run_fn
+    if reuse_open_loop and getattr(unwrap(run_fn), "resumes", False):
+        # the same demonstrations, with what a CIC replay on their setup needs to go on from their end
+        demo_fn = functools.partial(run_fn, keep_true_wrench=True, keep_resume_point=True)
     for cfg, n in des.train:
-        demos += collect(cfg, n, demo_rng, run_fn, target_fn, operator, duration_s, discarded=discarded)
+        demos += collect(cfg, n, demo_rng, demo_fn, target_fn, operator, duration_s, discarded=discarded)
     run = ExperimentRun(experiment, decode(config).code if isinstance(config, str) else config.code, seed,
                         demos=demos)
     run.extras["demo_success"] = [bool(d.success) for d in demos]
@@ -184,7 +188,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
         rng = method_rngs[M.METHODS.index(m)]
         model = M.fit_model(m, data, hp, demos=demos) if m in ("ProMP", "ProDMP", "FA-ProDMP") else None
         rows, traces = [], []
-        run_open = OpenLoopMemo(run_fn) if reuse_open_loop else run_fn
+        run_open = OpenLoopMemo(run_fn, demos) if reuse_open_loop else run_fn
         for test_cfg in des.test:
             for i in range(n_exec):
                 policy = M.make_policy(m, demos if model is None else model, rng, hp, data=data)
