@@ -246,7 +246,7 @@ def task_work(task: dict, share: int = 1) -> float:
     task one test setup and a quarter of its group's: 84 against 38.5 episodes at the defaults.
     The memos and the discarded attempts are not foreseen, so this is an estimate (session 26's
     sweep spent 2.7 times as long on a position task as on a force task); counting tasks alone,
-    the line read "ETA 18 min" with 45 min to go once the force tasks were done.
+    the line read "ETA 18 min" with 43 min to go once the force tasks were done (session 27).
     """
     s = task["settings"]
     d = design(task["experiment"], task["variant"], s.n_demos)
