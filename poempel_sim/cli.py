@@ -7,7 +7,6 @@ stays one way (config -> parts -> meshes -> scene -> episodes -> results).
 from __future__ import annotations
 
 import os
-import signal
 import sys
 
 # One BLAS thread: with several, the summation order of NumPy's matrix products varies between runs,
@@ -24,7 +23,7 @@ from faprodmp import cli as mp_cli  # noqa: E402
 from poempel_cad import cli as cad_cli
 from poempel_sim import cli_sim as sim_cli
 from poempel_sim.experiments import cli as exp_cli
-from poempel_sim.signals import Terminated, sigterm_raises
+from poempel_sim.signals import Terminated, exit_status, sigterm_raises
 
 
 class _Root(click.Group):
@@ -37,10 +36,8 @@ class _Root(click.Group):
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except Terminated:  # a command that says what it kept has turned this into its own message
-            raise _StoppedError(terminated=True) from None
-        except KeyboardInterrupt:  # Ctrl-C; click would print "Aborted!" and exit with 1
-            raise _StoppedError(terminated=False) from None
+        except KeyboardInterrupt as stop:  # SIGTERM or Ctrl-C; click would print "Aborted!" and exit with 1
+            raise _StoppedError(stop) from None
         except OSError as e:  # reading or writing a path; the library says what it was doing otherwise
             what = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else (str(e) or type(e).__name__)
             raise click.ClickException(f"cannot use a path ({what}); check that inputs exist and give --out "
@@ -68,11 +65,11 @@ class _Root(click.Group):
 class _StoppedError(click.ClickException):
     """Ctrl-C or SIGTERM that no command turned into its own message of what it kept."""
 
-    def __init__(self, terminated: bool):
-        super().__init__(f"{'terminated (SIGTERM)' if terminated else 'interrupted (Ctrl-C)'} before the command "
-                         "finished; the files it wrote are complete (each is written whole or not at all), so "
-                         "run the same command again to finish")
-        self.exit_code = Terminated.exit_code if terminated else 128 + signal.SIGINT
+    def __init__(self, stop: KeyboardInterrupt):
+        what = "terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted (Ctrl-C)"
+        super().__init__(f"{what} before the command finished; the files it wrote are complete (each is written "
+                         "whole or not at all), so run the same command again to finish")
+        self.exit_code = exit_status(stop)
 
 
 @click.group(cls=_Root, context_settings={"help_option_names": ["-h", "--help"]})

@@ -35,6 +35,12 @@ def sigterm_raises():
         signal.signal(signal.SIGTERM, previous)
 
 
+def exit_status(stop: KeyboardInterrupt) -> int:
+    """The exit status a shell gives a process ended by ``stop``'s signal: 143 for SIGTERM
+    (:class:`Terminated`), 130 for Ctrl-C."""
+    return Terminated.exit_code if isinstance(stop, Terminated) else 128 + signal.SIGINT
+
+
 def _raise_terminated(signum, frame) -> None:
     # A scheduler may signal every process of the job, and a user may signal twice: the first
     # one starts the cleanup, which a second must not cut short.

@@ -170,10 +170,9 @@ class Interrupted(click.ClickException):
     shell gives for the signal (130 for Ctrl-C, 143 for SIGTERM)."""
 
     def __init__(self, stop: KeyboardInterrupt, kept: str):
-        from poempel_sim.signals import Terminated
-        terminated = isinstance(stop, Terminated)
-        super().__init__(f"{'terminated (SIGTERM)' if terminated else 'interrupted'}: {kept}")
-        self.exit_code = Terminated.exit_code if terminated else 130
+        from poempel_sim.signals import Terminated, exit_status
+        super().__init__(f"{'terminated (SIGTERM)' if isinstance(stop, Terminated) else 'interrupted'}: {kept}")
+        self.exit_code = exit_status(stop)
 
 
 @click.command("experiments")
