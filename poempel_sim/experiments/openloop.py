@@ -47,9 +47,9 @@ def _plan_key(config: str, policy, duration_s) -> tuple | None:
     """What fixes an open-loop episode besides the seed (None: the policy is not open loop)."""
     if type(policy) is not PlanPolicy:
         return None
-    h = hashlib.sha256(policy.plan_pos_m.tobytes())
-    h.update(policy.quat.tobytes())
-    return (str(config), duration_s, policy.n_end, policy.plan_pos_m.shape, h.hexdigest())
+    # the last three entries are also the key of the demonstration a CIC plan may replay
+    return (duration_s, policy.n_end, policy.plan_pos_m.shape, str(config), _digest(policy.plan_pos_m),
+            policy.quat.tobytes())
 
 
 class OpenLoopMemo:
@@ -98,7 +98,7 @@ class OpenLoopMemo:
         if hit is None:
             self.simulated += 1
             kw = {"keep_true_wrench": True}
-            prefix = self._prefixes.get((str(config), _digest(policy.plan_pos_m), policy.quat.tobytes()))
+            prefix = self._prefixes.get(key[-3:])
             if prefix is not None:  # a replay of this demonstration on its own setup: go on from its end
                 kw["resume_from"] = prefix
                 self.resumed += 1
