@@ -453,4 +453,6 @@ def test_socket_bore_intrusion(threshold, tmp_path, capsys):
               f"(middle half {mid / MM:.3f} mm; facets alone {facets / MM:.4f} mm)")
     for hv, hf in hulls:
         assert_convex(hv, hf, tol_m=1e-8)
-    assert 0 <= mid <= full <= r
+    # mid <= full holds exactly (the middle slab is part of the full one), but each is computed
+    # from its own plane crossings, so they may differ by rounding (4e-19 m has been seen)
+    assert 0 <= mid <= full + 1e-15 and full <= r
