@@ -21,10 +21,9 @@ Target: the full sweep within 60 minutes on 2 cores.
 """
 from __future__ import annotations
 
-import os
+from poempel_sim.blas import pin_before_numpy
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+pin_before_numpy()  # one BLAS thread and kernel set, as the poempel command has (poempel_sim.blas)
 
 import argparse  # noqa: E402
 import json  # noqa: E402

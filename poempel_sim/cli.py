@@ -6,16 +6,17 @@ stays one way (config -> parts -> meshes -> scene -> episodes -> results).
 """
 from __future__ import annotations
 
-import os
 import sys
 
-# One BLAS thread: with several, the summation order of NumPy's matrix products varies between runs,
-# and a contact that is decided at a groove edge can then go either way. It only takes effect before
-# NumPy loads; when NumPy is already loaded (the CLI used as a library, e.g. under pytest) the
-# environment is left alone, so that spawned sweep workers keep the same BLAS set-up as their parent.
-if "numpy" not in sys.modules:
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
+from poempel_sim.blas import pin_before_numpy
+
+# One BLAS thread and one kernel set for every x86-64 CPU with AVX2: with several threads, or the
+# kernels OpenBLAS picks for each CPU, the summation order of NumPy's matrix products varies between
+# runs and machines, and a contact that is decided at a groove edge can then go either way
+# (poempel_sim.blas). It only takes effect before NumPy loads; when NumPy is already loaded (the CLI
+# used as a library, e.g. under pytest) the environment is left alone, so that spawned sweep
+# workers keep the same BLAS set-up as their parent.
+pin_before_numpy()
 
 import click  # noqa: E402
 

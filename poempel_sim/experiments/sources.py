@@ -28,6 +28,8 @@ import sys
 import sysconfig
 from pathlib import Path
 
+from poempel_sim.blas import kernel
+
 #: Top-level packages of POEMPEL itself: never part of a user's method.
 OWN_PACKAGES = ("poempel_cad", "poempel_sim", "faprodmp")
 #: The installed libraries whose releases can change POEMPEL's numbers: the physics (mujoco), the
@@ -218,6 +220,8 @@ def fn_identity(fn) -> str:
 
 def code_version(names: tuple) -> dict:
     """What the numbers computed by the modules ``names`` depend on besides their inputs: the
-    digest of POEMPEL's code that they reach (:func:`code_digest`) and the releases of
-    :data:`RESULT_LIBRARIES`. Read once per process (the files do not change while it runs)."""
-    return {"sources": code_digest(names), "libraries": library_versions()}
+    digest of POEMPEL's code that they reach (:func:`code_digest`), the releases of
+    :data:`RESULT_LIBRARIES`, and the BLAS kernels NumPy runs on (:func:`poempel_sim.blas.kernel`:
+    two kernel sets can round a contact at a groove edge either way). Read once per process (the
+    files do not change while it runs)."""
+    return {"sources": code_digest(names), "libraries": library_versions(), "blas": kernel()}

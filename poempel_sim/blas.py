@@ -1,0 +1,108 @@
+"""The BLAS kernels under NumPy: pin them before NumPy loads, and name the ones in use.
+
+NumPy's wheels ship OpenBLAS built for many CPUs at once (``DYNAMIC_ARCH``). When the library
+loads, it picks the kernels of the CPU it finds: ``Haswell`` on an AVX2 machine, ``SkylakeX`` on
+one with AVX-512, and so on. Their matrix products sum in different orders, so two machines can
+disagree in the last bits of the same computation. A contact decided at a groove edge then goes
+either way, and a sweep cell can change (``0A2EB9``'s DMP seated 6/7 on an earlier host and 5/7
+on later ones, with the same code). Measured on one host: the force task of ``0A2EB9`` run with
+``OPENBLAS_CORETYPE=Sandybridge`` and with ``Haswell`` wrote different bytes into all five method
+files.
+
+Several threads change the summation order from run to run as well, so one thread is pinned too.
+
+:func:`pin_before_numpy` only has an effect before NumPy is imported. The ``poempel`` command and
+the sweep benchmark call it first thing; a script that imports NumPy itself keeps whatever it
+set up. A ``OPENBLAS_CORETYPE`` already in the environment is respected.
+:func:`kernel` names the kernels in use, and the results record it
+(:func:`poempel_sim.experiments.sources.code_version`).
+
+This module must not import NumPy at module level.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import platform
+import sys
+from pathlib import Path
+
+#: The OpenBLAS core pinned on x86-64 CPUs with AVX2 and FMA: the newest kernel set that every
+#: such CPU runs (Intel since 2013, AMD since 2015); the one the documented results were made with.
+PINNED_CORE = "Haswell"
+
+_CORENAME_SYMBOLS = ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename",
+                     "openblas_get_corename64_", "openblas_get_corename")
+
+
+def cpu_flags(cpuinfo: str | Path = "/proc/cpuinfo") -> set[str] | None:
+    """The CPU's feature flags from Linux's ``/proc/cpuinfo`` (first processor), or None when the
+    file cannot be read (another operating system)."""
+    try:
+        text = Path(cpuinfo).read_text(errors="replace")
+    except OSError:
+        return None
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() == "flags":
+            return set(value.split())
+    return None
+
+
+def pinned_core(machine: str | None = None, flags: set[str] | None = None) -> str | None:
+    """The OpenBLAS core to pin on this machine: :data:`PINNED_CORE` on x86-64 with AVX2 and FMA
+    (known from ``/proc/cpuinfo``), else None (detection is left to OpenBLAS: an older CPU cannot
+    run those kernels, and other architectures have other kernel names)."""
+    machine = platform.machine() if machine is None else machine
+    if machine.lower() not in ("x86_64", "amd64"):
+        return None
+    flags = cpu_flags() if flags is None else flags
+    if flags is None or not {"avx2", "fma"} <= flags:
+        return None
+    return PINNED_CORE
+
+
+def pin_before_numpy() -> bool:
+    """Set ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` (1) and ``OPENBLAS_CORETYPE``
+    (:func:`pinned_core`), each only where the environment does not already set it, and only when
+    NumPy is not loaded yet. Child processes inherit the environment, so sweep workers use the
+    same kernels as their parent.
+
+    Returns
+    -------
+    bool
+        Whether the environment was set (False: NumPy was already loaded; nothing changed).
+    """
+    if "numpy" in sys.modules:
+        return False
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    core = pinned_core()
+    if core is not None:
+        os.environ.setdefault("OPENBLAS_CORETYPE", core)
+    return True
+
+
+@functools.lru_cache(maxsize=1)
+def kernel() -> str:
+    """The BLAS kernels NumPy runs on, e.g. ``"OpenBLAS Haswell"``; ``"unknown"`` when NumPy's
+    BLAS is not an OpenBLAS that can be asked (another BLAS, or a wheel laid out differently).
+    Imports NumPy."""
+    import ctypes
+
+    import numpy
+
+    root = Path(numpy.__file__).resolve().parent
+    candidates = sorted([*root.parent.glob("numpy.libs/*openblas*"), *root.glob(".dylibs/*openblas*")])
+    for lib_path in candidates:
+        try:
+            lib = ctypes.CDLL(str(lib_path))  # already loaded by NumPy: the same library, not a copy
+        except OSError:
+            continue
+        for symbol in _CORENAME_SYMBOLS:
+            fn = getattr(lib, symbol, None)
+            if fn is not None:
+                fn.restype = ctypes.c_char_p
+                name = fn()
+                return f"OpenBLAS {name.decode(errors='replace').strip()}" if name else "OpenBLAS"
+    return "unknown"
