@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from poempel_sim.blas import kernel
 from poempel_sim.cli import main
 from poempel_sim.experiments import sweep as S
 from poempel_sim.experiments import toy1d
@@ -140,6 +141,22 @@ def test_dask_local_cluster(tmp_path):
     assert local.rows == res.rows
     data = json.loads(res.paths["json"].read_text())
     assert data["variants"] == ["360077"]
+    assert res.blas == {kernel(): 1}  # recorded by the worker, on the same machine and set-up
+
+
+def test_the_report_says_when_some_results_were_computed_on_other_blas_kernels(tmp_path):
+    kw = dict(seeds=(0,), experiments=("force",), methods=METHODS, settings=SMALL, workers=1)
+    first = S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw)
+    assert first.blas == {kernel(): 2}
+    assert json.loads(first.paths["json"].read_text())["blas_per_result"] == {kernel(): 2}
+    assert "other BLAS kernels" not in first.paths["success_md"].read_text()
+    # as a Dask worker on another CPU would have stored it
+    path = S.cache_path(tmp_path, first.digest, "360077", "force", 0, "CIC")
+    path.write_text(json.dumps(json.loads(path.read_text()) | {"blas": "OpenBLAS SkylakeX"}))
+    again = S.run_sweep(["360077"], tmp_path, toy1d.run_episode, toy_socket_target, **kw)
+    assert again.computed == 0 and again.blas == {kernel(): 1, "OpenBLAS SkylakeX": 1}
+    assert (f"Method results computed on other BLAS kernels than this process's ({kernel()}): "
+            "1 on OpenBLAS SkylakeX.") in again.paths["success_md"].read_text()
 
 
 def test_cli_help():

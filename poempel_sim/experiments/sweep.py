@@ -53,6 +53,7 @@ from typing import Callable
 import numpy as np
 
 from poempel_cad.config import GROOVE_LAYOUTS_MM, decode
+from poempel_sim.blas import kernel
 
 from .contenders import ContenderError, check_names, load
 from .demomemo import DemonstrationMemo
@@ -281,11 +282,12 @@ def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
         return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
                 "rows": {m: [] for m in [*task["methods"], *(c.name for c in contenders)]},
                 "demo_success": [], "demos_discarded": 0,
-                "error": str(e).splitlines()[0]}
+                "error": str(e).splitlines()[0], "blas": kernel()}
     return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
             "rows": run.rows, "demo_success": run.extras["demo_success"],
             "demos_discarded": run.extras.get("demos_discarded", 0),
-            "executions_reused": run.extras.get("executions_reused", {})}
+            "executions_reused": run.extras.get("executions_reused", {}),
+            "blas": kernel()}  # the worker's kernels: a Dask worker's may differ from this process's
 
 
 @dataclass
@@ -314,6 +316,9 @@ class SweepResult:
     other_digests: list = field(default_factory=list)
     """The cache's other folders: results of other settings or other code, which this run did not
     use (an edit of the code that makes the numbers starts a new folder)."""
+    blas: dict = field(default_factory=dict)
+    """BLAS kernels (:func:`poempel_sim.blas.kernel`) -> how many method results were computed on
+    them ("unrecorded" for a result cached before they were recorded)."""
 
 
 def _store(out_dir, digest, res: dict, keys: dict) -> int:
@@ -322,7 +327,8 @@ def _store(out_dir, digest, res: dict, keys: dict) -> int:
         atomic_write_json(cache_path(out_dir, digest, t["variant"], t["experiment"], t["seed"], keys[m]),
                           {"task": t, "method": m, "rows": rows, "demo_success": res["demo_success"],
                            "demos_discarded": res.get("demos_discarded", 0), "error": res.get("error"),
-                           "executions_reused": res.get("executions_reused", {}).get(m, 0)})
+                           "executions_reused": res.get("executions_reused", {}).get(m, 0),
+                           "blas": res.get("blas")})
     return len(res["rows"])
 
 
@@ -420,6 +426,8 @@ def run_sweep(variants: list[str], out_dir, run_fn: Callable, target_fn: Callabl
             res.rows.setdefault((v, e), {}).setdefault(m, []).extend(data["rows"])
             if data.get("error"):
                 res.errors[(v, e, s)] = data["error"]
+            blas = data.get("blas") or "unrecorded"
+            res.blas[blas] = res.blas.get(blas, 0) + 1
     res.paths = write_reports(res, out_dir, experiments, names, settings)
     return res
 
@@ -478,6 +486,12 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
     if any(diverged.values()):
         lines += ["", "Executions whose simulation diverged (counted as failures): "
                   + ", ".join(f"{m} {k}" for m, k in diverged.items()) + "."]
+    other_blas = {k: n for k, n in res.blas.items() if k not in (kernel(), "unrecorded")}
+    if other_blas:
+        lines += ["", f"Method results computed on other BLAS kernels than this process's ({kernel()}): "
+                  + ", ".join(f"{n} on {k}" for k, n in sorted(other_blas.items()))
+                  + ". Their last bits can differ, and with them a contact at a groove edge; start Dask workers "
+                  "with OPENBLAS_CORETYPE=Haswell OPENBLAS_NUM_THREADS=1 (docs/experiments.md)."]
     if res.errors:
         lines += ["", f"{len(res.errors)} (variant, experiment, seed) tasks without executions:"]
         lines += [f"- {v} {e} seed {s}: {msg}" for (v, e, s), msg in sorted(res.errors.items())]
@@ -498,6 +512,7 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         "settings": asdict(settings),
         "experiments": list(experiments), "methods": list(methods), "overall": overall,
         "errors": {f"{v} {e} seed{s}": msg for (v, e, s), msg in res.errors.items()},
+        "blas_per_result": dict(sorted(res.blas.items())),
         "error_ratio": {e: r for e, r in ratios.items() if r},
         "per_variant": per_variant})
     paths["heatmap"] = success_heatmap(res.variants, list(methods), np.array(rates), out / "success_heatmap.png")
