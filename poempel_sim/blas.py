@@ -83,6 +83,17 @@ def pin_before_numpy() -> bool:
     return True
 
 
+def openblas_in_maps(maps: str) -> list[Path]:
+    """The OpenBLAS libraries mapped into a process, from the text of Linux's ``/proc/<pid>/maps``
+    (each once, in the order they appear)."""
+    seen: dict[str, None] = {}
+    for line in maps.splitlines():
+        fields = line.split(maxsplit=5)
+        if len(fields) == 6 and "openblas" in Path(fields[5]).name.lower():
+            seen.setdefault(fields[5].strip(), None)
+    return [Path(p) for p in seen]
+
+
 @functools.lru_cache(maxsize=1)
 def kernel() -> str:
     """The BLAS kernels NumPy runs on, e.g. ``"OpenBLAS Haswell"``; ``"unknown"`` when NumPy's
@@ -94,6 +105,10 @@ def kernel() -> str:
 
     root = Path(numpy.__file__).resolve().parent
     candidates = sorted([*root.parent.glob("numpy.libs/*openblas*"), *root.glob(".dylibs/*openblas*")])
+    try:  # an OpenBLAS outside the wheel (conda, a distribution's package): the ones loaded, on Linux
+        candidates += openblas_in_maps(Path("/proc/self/maps").read_text(errors="replace"))
+    except OSError:
+        pass
     for lib_path in candidates:
         try:
             lib = ctypes.CDLL(str(lib_path))  # already loaded by NumPy: the same library, not a copy

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -35,6 +36,15 @@ def test_the_flags_are_read_from_cpuinfo(tmp_path):
 ])
 def test_the_pinned_core_is_haswell_on_every_x86_cpu_that_runs_it(machine, flags, core):
     assert blas.pinned_core(machine, flags) == core
+
+
+def test_the_loaded_openblas_is_found_in_the_process_map():
+    maps = ("7f00-7f10 r--p 00000000 08:01 11 /usr/lib/x86_64-linux-gnu/libc.so.6\n"
+            "7f20-7f30 r-xp 00001000 08:01 12 /opt/conda/lib/libopenblasp-r0.3.27.so\n"
+            "7f30-7f40 r--p 00090000 08:01 12 /opt/conda/lib/libopenblasp-r0.3.27.so\n"
+            "7f50-7f60 rw-p 00000000 00:00 0 \n"
+            "7f60-7f70 r--p 00000000 08:01 13 /home/me/openblas_notes/libm.so\n")
+    assert blas.openblas_in_maps(maps) == [Path("/opt/conda/lib/libopenblasp-r0.3.27.so")]
 
 
 def _run(code: str, **env) -> str:
