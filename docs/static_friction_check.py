@@ -21,6 +21,10 @@ with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.
 """
 from __future__ import annotations
 
+from poempel_sim.blas import pin_before_numpy
+
+pin_before_numpy()  # the poempel command's BLAS set-up (poempel_sim.blas), before NumPy loads
+
 import argparse
 import dataclasses
 import json

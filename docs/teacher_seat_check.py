@@ -21,6 +21,10 @@ Table I's seeds and ``experiments_rest_positions_2000.png`` at 2000-2023::
 """
 from __future__ import annotations
 
+from poempel_sim.blas import pin_before_numpy
+
+pin_before_numpy()  # the poempel command's BLAS set-up (poempel_sim.blas), before NumPy loads
+
 import argparse
 import multiprocessing as mp_ctx
 

@@ -50,6 +50,10 @@ the insert face (19 mm before the seated pose), one "groove" at 19 mm (seated), 
 """
 from __future__ import annotations
 
+if __name__ == "__main__":  # run as a script: the poempel command's BLAS set-up, before NumPy loads
+    from poempel_sim.blas import pin_before_numpy
+    pin_before_numpy()
+
 import time
 from dataclasses import dataclass, replace
 from typing import Callable

@@ -31,6 +31,10 @@ demonstration-setup cases, ``... heldout SEEDS [CANDIDATE ...]`` for held-out se
 """
 from __future__ import annotations
 
+if __name__ == "__main__":  # run as a script: the poempel command's BLAS set-up, before NumPy loads
+    from poempel_sim.blas import pin_before_numpy
+    pin_before_numpy()
+
 import dataclasses
 import functools
 import sys
