@@ -11,9 +11,9 @@ files.
 
 Several threads change the summation order from run to run as well, so one thread is pinned too.
 
-:func:`pin_before_numpy` only has an effect before NumPy is imported. The ``poempel`` command and
-the sweep benchmark call it first thing; a script that imports NumPy itself keeps whatever it
-set up. A ``OPENBLAS_CORETYPE`` already in the environment is respected.
+:func:`pin_before_numpy` only has an effect before NumPy is imported. The ``poempel`` command, the
+sweep benchmark and the scripts that compute results call it first thing; a script that imports
+NumPy itself keeps whatever it set up. A ``OPENBLAS_CORETYPE`` already in the environment is respected.
 :func:`kernel` names the kernels in use, and the results record it
 (:func:`poempel_sim.experiments.sources.code_version`).
 

@@ -53,7 +53,7 @@ from typing import Callable
 import numpy as np
 
 from poempel_cad.config import GROOVE_LAYOUTS_MM, decode
-from poempel_sim.blas import kernel
+from poempel_sim.blas import PINNED_CORE, kernel
 
 from .contenders import ContenderError, check_names, load
 from .demomemo import DemonstrationMemo
@@ -267,6 +267,8 @@ def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
             except ValueError as e:
                 raise ContenderError(str(e)) from None
         contenders.append(c)
+    # the worker's kernels, which a Dask worker's environment may set otherwise than this process's
+    head = {"task": {k: task[k] for k in ("variant", "experiment", "seed")}, "blas": kernel()}
     try:
         run = run_experiment(task["experiment"], task["variant"], task["seed"], task["run_fn"], task["target_fn"],
                              methods=task["methods"], n_demos=s.n_demos, n_exec=s.n_exec,
@@ -279,15 +281,11 @@ def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
         # the operator could not produce the demonstrations in 3n attempts (not seated, or
         # diverged) or the scene refused a setup: the task has no executions; the reason is kept
         # in the cache (a diverged execution is a recorded failure, metrics.run_execution)
-        return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
-                "rows": {m: [] for m in [*task["methods"], *(c.name for c in contenders)]},
-                "demo_success": [], "demos_discarded": 0,
-                "error": str(e).splitlines()[0], "blas": kernel()}
-    return {"task": {k: task[k] for k in ("variant", "experiment", "seed")},
-            "rows": run.rows, "demo_success": run.extras["demo_success"],
+        return {**head, "rows": {m: [] for m in [*task["methods"], *(c.name for c in contenders)]},
+                "demo_success": [], "demos_discarded": 0, "error": str(e).splitlines()[0]}
+    return {**head, "rows": run.rows, "demo_success": run.extras["demo_success"],
             "demos_discarded": run.extras.get("demos_discarded", 0),
-            "executions_reused": run.extras.get("executions_reused", {}),
-            "blas": kernel()}  # the worker's kernels: a Dask worker's may differ from this process's
+            "executions_reused": run.extras.get("executions_reused", {})}
 
 
 @dataclass
@@ -491,7 +489,7 @@ def write_reports(res: SweepResult, out_dir, experiments, methods, settings: Swe
         lines += ["", f"Method results computed on other BLAS kernels than this process's ({kernel()}): "
                   + ", ".join(f"{n} on {k}" for k, n in sorted(other_blas.items()))
                   + ". Their last bits can differ, and with them a contact at a groove edge; start Dask workers "
-                  "with OPENBLAS_CORETYPE=Haswell OPENBLAS_NUM_THREADS=1 (docs/experiments.md)."]
+                  f"with OPENBLAS_CORETYPE={PINNED_CORE} OPENBLAS_NUM_THREADS=1 (docs/experiments.md)."]
     if res.errors:
         lines += ["", f"{len(res.errors)} (variant, experiment, seed) tasks without executions:"]
         lines += [f"- {v} {e} seed {s}: {msg}" for (v, e, s), msg in sorted(res.errors.items())]
