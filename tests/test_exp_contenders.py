@@ -13,6 +13,7 @@ from poempel_sim.experiments.contenders import Contender, ContenderError, conten
 from poempel_sim.experiments.geometry import toy_socket_target
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "mean_replay.py"
+SAMPLED = EXAMPLE.with_name("sampled_baselines.py")
 
 
 def _replay(contenders=(), methods=("CIC", "DMP"), seed=0):
@@ -66,6 +67,31 @@ def test_the_mean_replay_example_seats_on_demonstration_replay_and_is_determinis
     assert a.rows["mean"] == b.rows["mean"]
     assert all(r["success"] for r in a.rows["mean"])
     assert a.rows["mean"][0]["position_error_cm"] < 0.1
+
+
+@pytest.fixture(scope="module")
+def replay_demos():
+    return list(_replay(methods=("CIC",)).demos)
+
+
+@pytest.mark.parametrize("method", ["ProMP", "ProDMP"])
+def test_the_sampled_baselines_example_draws_from_the_learned_distribution(method, replay_demos):
+    """Its executions are draws of the built-in model: their mean converges to the model's mean
+    (Monte Carlo, 5 standard errors at every step) and they differ from draw to draw."""
+    from poempel_sim.experiments import methods
+    demos = replay_demos
+    c = load(f"s={SAMPLED}:train_{method.lower()}")
+    draw = c.train(list(demos))
+    rng = np.random.default_rng(3)
+    plans = np.array([draw(rng).plan_pos_m for _ in range(200)])  # (200, n, 3), m
+    data = methods.training_set(list(demos), align=methods.HYPER.align)
+    mean = np.asarray(methods.fit_model(method, data, methods.HYPER, demos=list(demos)).mean(data.T))[:, :3]
+    assert plans.shape[1:] == mean.shape
+    se = plans.std(axis=0, ddof=1) / np.sqrt(len(plans))
+    assert np.all(np.abs(plans.mean(axis=0) - mean) <= 5 * se + 1e-9)
+    assert plans.std(axis=0).max() > 1e-5  # the draws spread (> 10 µm somewhere), unlike the mean's
+    again = np.array([draw(np.random.default_rng(3)).plan_pos_m for _ in range(2)])
+    np.testing.assert_array_equal(again[0], plans[0])
 
 
 def test_contender_generators_depend_on_seed_and_name_only():
