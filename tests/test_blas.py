@@ -44,12 +44,16 @@ def test_the_loaded_openblas_is_found_in_the_process_map():
             "7f30-7f40 r--p 00090000 08:01 12 /opt/conda/lib/libopenblasp-r0.3.27.so\n"
             "7f50-7f60 rw-p 00000000 00:00 0 \n"
             "7f60-7f70 r--p 00000000 08:01 13 /home/me/openblas_notes/libm.so\n")
-    assert blas.openblas_in_maps(maps) == [Path("/opt/conda/lib/libopenblasp-r0.3.27.so")]
+    assert blas.libraries_in_maps(maps) == [Path("/opt/conda/lib/libopenblasp-r0.3.27.so")]
+    mkl = "7f80-7f90 r-xp 00001000 08:01 14 /opt/conda/lib/libmkl_rt.so.2\n"
+    assert blas.libraries_in_maps(maps + mkl, "mkl_rt") == [Path("/opt/conda/lib/libmkl_rt.so.2")]
+    assert blas.libraries_in_maps(maps, "mkl_rt") == []
 
 
 def _run(code: str, **env) -> str:
     clean = {k: v for k, v in os.environ.items()
-             if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+             if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_CBWR",
+                          "MKL_NUM_THREADS")}
     out = subprocess.run([sys.executable, "-c", code], env={**clean, **env}, capture_output=True,
                          text=True, timeout=120, check=True)
     return out.stdout.strip()
@@ -69,6 +73,17 @@ def test_the_poempel_command_pins_one_thread_and_the_haswell_kernels_before_nump
                     reason="no x86-64 CPU with AVX2 and FMA, or NumPy's BLAS cannot name its kernels")
 def test_a_core_set_by_the_user_is_kept():
     assert _run(CHECK, OPENBLAS_CORETYPE="Sandybridge", OPENBLAS_NUM_THREADS="2") == "2 OpenBLAS Sandybridge"
+
+
+MKL_CHECK = ("import os, poempel_sim.cli; "
+             "print(os.environ.get('MKL_NUM_THREADS'), os.environ.get('MKL_CBWR'))")
+
+
+@pytest.mark.skipif(blas.platform.machine().lower() not in ("x86_64", "amd64"), reason="MKL is x86-64 only")
+def test_the_poempel_command_asks_an_mkl_build_for_its_reproducible_code_path():
+    # the environment MKL reads when it loads (this NumPy is OpenBLAS's: the variables do nothing here)
+    assert _run(MKL_CHECK) == "1 COMPATIBLE"
+    assert _run(MKL_CHECK, MKL_CBWR="AVX2") == "1 AVX2"
 
 
 def test_nothing_is_changed_once_numpy_is_loaded(monkeypatch):
