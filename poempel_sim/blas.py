@@ -58,12 +58,16 @@ def cpu_flags(cpuinfo: str | Path = "/proc/cpuinfo") -> set[str] | None:
     return None
 
 
+def is_x86_64(machine: str | None = None) -> bool:
+    """Whether ``machine`` (default: this one, ``platform.machine()``) is an x86-64 CPU."""
+    return (platform.machine() if machine is None else machine).lower() in ("x86_64", "amd64")
+
+
 def pinned_core(machine: str | None = None, flags: set[str] | None = None) -> str | None:
     """The OpenBLAS core to pin on this machine: :data:`PINNED_CORE` on x86-64 with AVX2 and FMA
     (known from ``/proc/cpuinfo``), else None (detection is left to OpenBLAS: an older CPU cannot
     run those kernels, and other architectures have other kernel names)."""
-    machine = platform.machine() if machine is None else machine
-    if machine.lower() not in ("x86_64", "amd64"):
+    if not is_x86_64(machine):
         return None
     flags = cpu_flags() if flags is None else flags
     if flags is None or not {"avx2", "fma"} <= flags:
@@ -87,7 +91,7 @@ def pin_before_numpy() -> bool:
         return False
     for threads in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
         os.environ.setdefault(threads, "1")
-    if platform.machine().lower() in ("x86_64", "amd64"):
+    if is_x86_64():
         os.environ.setdefault("MKL_CBWR", MKL_BRANCH)
     core = pinned_core()
     if core is not None:

@@ -79,7 +79,7 @@ MKL_CHECK = ("import os, poempel_sim.cli; "
              "print(os.environ.get('MKL_NUM_THREADS'), os.environ.get('MKL_CBWR'))")
 
 
-@pytest.mark.skipif(blas.platform.machine().lower() not in ("x86_64", "amd64"), reason="MKL is x86-64 only")
+@pytest.mark.skipif(not blas.is_x86_64(), reason="MKL is x86-64 only")
 def test_the_poempel_command_asks_an_mkl_build_for_its_reproducible_code_path():
     # the environment MKL reads when it loads (this NumPy is OpenBLAS's: the variables do nothing here)
     assert _run(MKL_CHECK) == "1 COMPATIBLE"
