@@ -18,6 +18,13 @@ with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.
 
     python docs/static_friction_check.py --impratio 1 --rows force,replay --seeds 1002-1005 \\
         --every-method --workers 2
+
+``--operator`` changes the simulated operator instead (a JSON object of ``OperatorParams``
+fields). Session 29's run with the issue's reaction delay (docs/diagnosis.md, "The issue's
+reaction delay") was::
+
+    python docs/static_friction_check.py --impratio 1 --rows replay,force,position --seeds 0 \\
+        --every-method --operator '{"reaction_s": [0.15, 0.25]}' --workers 2
 """
 from __future__ import annotations
 
@@ -38,17 +45,20 @@ def _init(impratio: float) -> None:
 
 
 def _run(job: tuple) -> str:
-    row, seed, overrides, every_method = job
+    row, seed, overrides, every_method, operator = job
     from poempel_sim.experiments import protocol
     from poempel_sim.experiments.backends import resolve
     from poempel_sim.experiments.hyper import HYPER
     from poempel_sim.experiments.methods import METHODS
     from poempel_sim.experiments.metrics import error_ratios, summarize
+    from poempel_sim.experiments.operator import OperatorParams
     be = resolve("mujoco")
     hp = dataclasses.replace(HYPER, **overrides)
+    op = dataclasses.replace(OperatorParams(), **{k: tuple(v) if isinstance(v, list) else v
+                                                  for k, v in operator.items()})
     t0 = time.perf_counter()
     run = protocol.run_experiment(row, protocol.table_config(row), seed, be.run_fn, be.target_fn,
-                                  methods=METHODS if every_method else ("FA-ProDMP",), hp=hp)
+                                  methods=METHODS if every_method else ("FA-ProDMP",), hp=hp, operator=op)
     cells, means = [], {}
     for m, rows in run.rows.items():
         sm = summarize(rows)
@@ -57,7 +67,8 @@ def _run(job: tuple) -> str:
     if every_method:
         ratio = error_ratios([means], "seed")
         cells.append(f"error ratio {ratio['per_seed'][0]:.3f} (best baseline {ratio['best_baseline'][0]})" if ratio else "error ratio -")
-    return (f"{row:10s} seed {seed}  {json.dumps(overrides):50s} {'; '.join(cells)}; "
+    what = json.dumps(overrides) + (f" operator {json.dumps(operator)}" if operator else "")
+    return (f"{row:10s} seed {seed}  {what:50s} {'; '.join(cells)}; "
             f"{run.extras.get('demos_discarded', 0)} demonstrations discarded, {time.perf_counter() - t0:.0f} s")
 
 
@@ -70,6 +81,8 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", default="1002", help="e.g. 1000,1001 or 3000-3023")
     ap.add_argument("--candidate", action="append", default=None,
                     help="JSON object of hyper-parameter overrides (repeatable; default: HYPER itself)")
+    ap.add_argument("--operator", default="{}",
+                    help="JSON object of OperatorParams overrides, e.g. '{\"reaction_s\": [0.15, 0.25]}'")
     ap.add_argument("--every-method", action="store_true",
                     help="run all five methods and print the error ratio (default: FA-ProDMP alone)")
     ap.add_argument("--workers", type=int, default=1)
@@ -83,15 +96,18 @@ def main(argv=None) -> None:
     try:
         seeds = parse_seeds(a.seeds)
         cands = [json.loads(c) for c in (a.candidate or ["{}"])]
+        operator = json.loads(a.operator)
     except ValueError as e:
-        raise SystemExit(f"bad --seeds or --candidate: {e}") from None
+        raise SystemExit(f"bad --seeds, --candidate or --operator: {e}") from None
     from poempel_sim.experiments.hyper import MethodHyperParams
-    fields = {f.name for f in dataclasses.fields(MethodHyperParams)}
-    for c in cands:
-        unknown = sorted(set(c) - fields) if isinstance(c, dict) else ["(not a JSON object)"]
+    from poempel_sim.experiments.operator import OperatorParams
+    for option, obj, cls in [*(("--candidate", c, MethodHyperParams) for c in cands),
+                             ("--operator", operator, OperatorParams)]:
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(obj) - fields) if isinstance(obj, dict) else ["(not a JSON object)"]
         if unknown:
-            raise SystemExit(f"--candidate {json.dumps(c)}: unknown field {unknown[0]}; fields: {', '.join(sorted(fields))}")
-    jobs = [(r, s, c, a.every_method) for c in cands for r in rows for s in seeds]
+            raise SystemExit(f"{option} {json.dumps(obj)}: unknown field {unknown[0]}; fields: {', '.join(sorted(fields))}")
+    jobs = [(r, s, c, a.every_method, operator) for c in cands for r in rows for s in seeds]
     ctx = mp_ctx.get_context("spawn")
     with ctx.Pool(max(1, a.workers), initializer=_init, initargs=(a.impratio,)) as pool:
         for k, line in enumerate(pool.imap(_run, jobs), 1):

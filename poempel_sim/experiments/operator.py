@@ -81,7 +81,9 @@ class OperatorParams:
     position-force correlation FA-ProDMP conditions through is smeared out.)"""
     reaction_s: tuple = (0.05, 0.10)
     """Range of the reaction delay between a click and the operator acting on it, s (REFERENCE §10:
-    a gentle operator stops 50–100 ms after the click it feels)."""
+    a gentle operator stops 50–100 ms after the click it feels). With 150–250 ms the wound-up
+    spring carries soft and firm plugs alike, and the mean of their demonstrations seats the firm
+    plug (docs/diagnosis.md, "The issue's reaction delay")."""
     filter_hz: float = 30.0
     """Cut-off of the first-order low-pass the operator 'feels' the force through, Hz."""
     click_drop_frac: float = 0.85
