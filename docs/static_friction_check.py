@@ -1,4 +1,4 @@
-"""Run rows of Table I with the scenes' friction impedance changed (diagnosis only).
+"""Run rows of Table I with the scenes' friction impedance or the operator changed (diagnosis only).
 
 Every scene uses MuJoCo's default ``impratio`` of 1, whose friction creeps under a slow push
 (docs/simulation.md, "Rate dependence"). This script sets ``snapfit_physics.IMPRATIO`` in each of
@@ -23,7 +23,7 @@ with ``--impratio 1`` after changing ``groove_land_mm`` in ``poempel_cad/params.
 fields). Session 29's run with the issue's reaction delay (docs/diagnosis.md, "The issue's
 reaction delay") was::
 
-    python docs/static_friction_check.py --impratio 1 --rows replay,force,position --seeds 0 \\
+    python docs/static_friction_check.py --impratio 1 --rows replay,force,position --seeds 0-2 \\
         --every-method --operator '{"reaction_s": [0.15, 0.25]}' --workers 2
 """
 from __future__ import annotations
