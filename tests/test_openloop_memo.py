@@ -141,3 +141,29 @@ def test_a_replay_on_the_demonstrations_own_setup_goes_on_from_its_end_bit_for_b
     other = PlanPolicy(demo.pos_m[:-1], demo.quat[-1], HYPER.settle_s)
     memo(CONFIG, other, 22, duration_s=20.0)
     assert (memo.simulated, memo.resumed) == (2, 1)
+
+
+def test_only_the_cartesian_controller_resumes_whichever_partial_selects_it():
+    """``run_episode`` goes on from a demonstration's end only with the Python Cartesian controller,
+    so the scene's episode function resumes exactly when the keywords bound to it select that one."""
+    import functools
+
+    from poempel_sim.experiments import toy1d
+    from poempel_sim.experiments.openloop import resumes
+    cartesian, fast = resolve("mujoco").run_fn, resolve("mujoco", controller="fast").run_fn
+    assert resumes(cartesian) and resumes(functools.partial(cartesian, start_from=CONFIG))
+    assert not resumes(fast) and not resumes(functools.partial(fast, start_from=CONFIG))
+    assert resumes(functools.partial(fast, controller="cartesian"))  # the outer keyword is the call's
+    assert not resumes(toy1d.run_episode)
+
+
+def test_an_experiment_runs_with_the_in_mujoco_controller():
+    """`poempel evaluate --controller fast`: the demonstrations are recorded without a resume point
+    (which that controller cannot keep), and the CIC replay of one of them on its own setup seats the
+    plug, as it does with the Python controller."""
+    from poempel_sim.experiments import protocol
+    be = resolve("mujoco", controller="fast")
+    run = protocol.run_experiment("replay", CONFIG, 0, be.run_fn, be.target_fn, methods=("CIC",),
+                                  n_demos=2, n_exec=1)
+    assert all(run.extras["demo_success"]) and len(run.rows["CIC"]) == 1
+    assert run.rows["CIC"][0]["success"]

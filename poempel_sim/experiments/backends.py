@@ -78,8 +78,9 @@ def scene_resense(result, seed: int):
 
 #: Lets :class:`.openloop.OpenLoopMemo` reuse the physics of open-loop executions.
 scene_episode.resense = scene_resense
-#: ... and go on from where a demonstration stopped (``run_episode``'s ``resume_from``).
-scene_episode.resumes = True
+#: ... and go on from where a demonstration stopped (``run_episode``'s ``resume_from``), which
+#: ``run_episode`` can only with the Python Cartesian controller (:func:`.openloop.resumes`).
+scene_episode.resumes = lambda bound: bound.get("controller", SCENE_CONTROLLER) == "cartesian"
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,21 @@ def unwrap(fn):
     return fn
 
 
+def resumes(run_fn) -> bool:
+    """Whether ``run_fn``'s episodes can go on from where a demonstration stopped
+    (``resume_from``).
+
+    The episode function under any ``functools.partial`` declares it with an attribute ``resumes``:
+    a bool, or a predicate of the keywords that the partials bind. The predicate form is what lets
+    the scene say that it resumes with one controller only, whichever partial selects it."""
+    bound: dict = {}
+    while isinstance(run_fn, functools.partial):
+        bound = {**run_fn.keywords, **bound}  # an outer partial's keyword wins, as in a call
+        run_fn = run_fn.func
+    flag = getattr(run_fn, "resumes", False)
+    return bool(flag(bound)) if callable(flag) else bool(flag)
+
+
 def _digest(a) -> str:
     return hashlib.sha256(np.ascontiguousarray(a, dtype=float).tobytes()).hexdigest()
 
@@ -78,7 +93,7 @@ class OpenLoopMemo:
         self._resense = getattr(unwrap(run_fn), "resense", None)
         self._episodes: dict = {}
         self._prefixes: dict = {}
-        if self._resense is not None and getattr(unwrap(run_fn), "resumes", False):
+        if self._resense is not None and resumes(run_fn):
             for d in demos:
                 ep = getattr(d, "episode", None)
                 if ep is None or "resume_point" not in ep.info or not len(ep.commanded_quat):

@@ -34,7 +34,7 @@ from .contenders import check_names, executions
 from .demomemo import DemonstrationMemo
 from .hyper import HYPER, MethodHyperParams
 from .metrics import distribution_data, drawn_demo_fields, run_execution, trace
-from .openloop import OpenLoopMemo, unwrap
+from .openloop import OpenLoopMemo, resumes
 from .operator import OperatorParams, collect_demonstrations
 
 #: Table I's base setup: level-3 plug (soft), four grooves 2.5 mm apart with the third as target (so
@@ -174,7 +174,7 @@ def run_experiment(experiment: str, config: str | Config, seed: int, run_fn: Cal
     demos, discarded = [], []
     collect = collect_demonstrations if demo_memo is None else demo_memo.collect
     demo_fn = run_fn
-    if reuse_open_loop and getattr(unwrap(run_fn), "resumes", False):
+    if reuse_open_loop and resumes(run_fn):
         # the same demonstrations, with what a CIC replay on their setup needs to go on from their end
         demo_fn = functools.partial(run_fn, keep_true_wrench=True, keep_resume_point=True)
     for cfg, n in des.train:
