@@ -32,9 +32,13 @@ from poempel_sim.episode_types import SimulationDiverged
 from .methods import PlanPolicy
 
 
-def unwrap(fn):
-    """The function under any ``functools.partial`` around ``fn``."""
+def unwrap(fn, bound: dict | None = None):
+    """The function under any ``functools.partial`` around ``fn``. Given a dict ``bound``, also
+    collects into it the keywords that the partials bind, an outer partial's winning as in a call."""
     while isinstance(fn, functools.partial):
+        if bound is not None:
+            for k, v in fn.keywords.items():
+                bound.setdefault(k, v)
         fn = fn.func
     return fn
 
@@ -47,10 +51,7 @@ def resumes(run_fn) -> bool:
     a bool, or a predicate of the keywords that the partials bind. The predicate form is what lets
     the scene say that it resumes with one controller only, whichever partial selects it."""
     bound: dict = {}
-    while isinstance(run_fn, functools.partial):
-        bound = {**run_fn.keywords, **bound}  # an outer partial's keyword wins, as in a call
-        run_fn = run_fn.func
-    flag = getattr(run_fn, "resumes", False)
+    flag = getattr(unwrap(run_fn, bound), "resumes", False)
     return bool(flag(bound)) if callable(flag) else bool(flag)
 
 
