@@ -144,7 +144,7 @@ def _start_q(code: str, decomposer: str, controller: str, start_pos_m: tuple) ->
         return P.solve_ik(cs.model, data, S.TCP_SITE, np.asarray(start_pos_m), cs.build.info.tcp_quat,
                           q0=q_home, q_ref=q_home, max_iters=400)
     except ValueError as e:
-        raise ValueError(f"configuration {code}: start pose {np.round(np.asarray(start_pos_m) * 1e3, 1)} mm "
+        raise S.SetupRefused(f"configuration {code}: start pose {np.round(np.asarray(start_pos_m) * 1e3, 1)} mm "
                          f"is out of reach ({e})") from None
 
 

@@ -105,6 +105,14 @@ _PLA_PRINTED_DENSITY = 0.6 * 1240.0
 # ------------------------------------------------------------------------------------------------
 # Configuration and task geometry
 # ------------------------------------------------------------------------------------------------
+class SetupRefused(ValueError):
+    """The scene cannot be built for a valid configuration: a pose out of the arm's reach, or the
+    robot overlapping the rig (one-line message naming the configuration and what to change).
+
+    A sweep records a refused setup as a task without executions; any other error in a task is a
+    defect and stops the sweep (:func:`poempel_sim.experiments.sweep.run_task`)."""
+
+
 def as_config(config: str | Config) -> Config:
     """A :class:`Config` from a configuration string or a Config; one-line ValueError otherwise."""
     if isinstance(config, Config):
@@ -816,7 +824,7 @@ def _solve_pose(model, data, pos, quat, cfg: Config, what: str, seeds=None, firs
     m = re.search(r"\((joint\d[^)]*)\)", detail)
     reason = (f"unreachable within the joint limits ({m.group(1)})" if m
               else "out of the arm's workspace (no IK solution within the joint limits)")
-    raise ValueError(f"configuration {cfg.code} is refused: the {what} is {reason}")
+    raise SetupRefused(f"configuration {cfg.code} is refused: the {what} is {reason}")
 
 
 def _robot_body_ids(model) -> set:
@@ -864,7 +872,7 @@ def _check_clear(model, data, q, cfg: Config, what: str) -> None:
             worst = (c.dist, c.geom[0], c.geom[1])
     if worst is not None:
         n1, n2 = model.geom(worst[1]).name or f"geom {worst[1]}", model.geom(worst[2]).name or f"geom {worst[2]}"
-        raise ValueError(f"configuration {cfg.code} is refused: at the {what} {n1} collides with {n2} "
+        raise SetupRefused(f"configuration {cfg.code} is refused: at the {what} {n1} collides with {n2} "
                          f"({-worst[0] * 1e3:.1f} mm overlap)")
 
 

@@ -263,3 +263,49 @@ def test_a_lost_worker_process_is_a_one_line_error_of_evaluate(tmp_path, monkeyp
     r = CliRunner().invoke(main, ["evaluate", "--variants", "360077", "--model", "toy1d", "--quiet",
                                   "--out", str(tmp_path)])
     assert r.exit_code == 1 and r.output.count("\n") == 1 and "job 2 of 7" in r.output
+
+
+def _refusing_episode(config, policy, seed, **kw):
+    from poempel_sim.scene import SetupRefused
+    raise SetupRefused(f"configuration {config} is refused: the pre-insertion pose is out of the arm's workspace")
+
+
+def _broken_episode(config, policy, seed, **kw):
+    return {}["no such key"]  # a defect of the code, as a KeyError
+
+
+def _misused_episode(config, policy, seed, **kw):
+    # session 30's defect: every task raised this, was cached as "no executions", and evaluate exited 0
+    raise ValueError("keep_resume_point and resume_from need controller='cartesian', record_every=1")
+
+
+def test_a_refused_setup_is_a_task_without_executions(tmp_path):
+    res = S.run_sweep(["360077"], tmp_path, _refusing_episode, toy_socket_target, methods=("CIC",), seeds=(0,),
+                      experiments=("force",), settings=SMALL, workers=1)
+    assert res.rows[("360077", "force")]["CIC"] == []
+    msg = res.errors[("360077", "force", 0)]
+    assert msg.startswith("configuration ") and "is refused" in msg
+    assert "1 (variant, experiment, seed) tasks without executions:" in res.paths["success_md"].read_text()
+
+
+@pytest.mark.parametrize("episode, kind", [(_broken_episode, "KeyError"), (_misused_episode, "ValueError")])
+def test_any_other_error_of_a_task_stops_the_sweep_and_caches_nothing(tmp_path, episode, kind):
+    with pytest.raises(S.TaskFailed) as e:
+        S.run_sweep(["360077"], tmp_path, episode, toy_socket_target, methods=("CIC",), seeds=(0,),
+                    experiments=("force",), settings=SMALL, workers=1)
+    assert e.value.args[0].startswith(f"task 360077 force seed 0 failed with {kind}: ")
+    assert "\n" not in e.value.args[0]
+    assert episode.__name__ in e.value.traceback_text  # the worker's traceback travels with it
+    assert not list(tmp_path.rglob("360077/**/*.json"))  # no method file: a rerun runs the task again
+
+
+def test_a_failed_task_is_a_one_line_error_of_evaluate_with_its_traceback_in_a_file(tmp_path, monkeypatch):
+    def failing(*args, **kw):
+        raise S.TaskFailed("task 360077 force seed 0 failed with KeyError: 'x'", "Traceback (most recent call last):\n")
+
+    monkeypatch.setattr(S, "run_sweep", failing)
+    r = CliRunner().invoke(main, ["evaluate", "--variants", "360077", "--model", "toy1d", "--quiet",
+                                  "--out", str(tmp_path)])
+    assert r.exit_code == 1 and r.output.count("\n") == 1
+    assert "task 360077 force seed 0 failed with KeyError" in r.output and "task_failure.txt" in r.output
+    assert (tmp_path / "task_failure.txt").read_text().startswith("task 360077 force seed 0 failed")

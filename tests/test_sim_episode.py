@@ -247,6 +247,6 @@ def test_start_pose_is_held_and_shared_by_two_setups():
     with pytest.raises(ValueError, match="start_pos_m") as e:
         E.run_episode(far, duration_s=0.01, start_pos_m=[0.0, np.nan, 0.0])
     assert "\n" not in str(e.value)
-    with pytest.raises(ValueError, match="out of reach") as e:
+    with pytest.raises(S.SetupRefused, match="out of reach") as e:  # a property of the setup (sweeps keep it)
         E.run_episode(far, duration_s=0.01, start_pos_m=[3.0, 0.0, 0.0])
     assert "\n" not in str(e.value)

@@ -278,7 +278,8 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     from .contenders import ContenderError, check_names, load
     from .pool import WorkerLost
     from .seeds import parse_seeds
-    from .sweep import SweepSettings, run_sweep, select_variants
+    from .sweep import SweepSettings, TaskFailed, run_sweep, select_variants
+    from .table import atomic_write_text
     try:
         variants = select_variants(spec)
         seed_list = parse_seeds(seeds)
@@ -313,6 +314,13 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     except ContenderError as e:
         bar.close()
         raise click.ClickException(f"{e}; the sweep stopped (finished tasks stay cached)") from None
+    except TaskFailed as e:
+        bar.close()
+        where = atomic_write_text(Path(out) / "task_failure.txt", f"{e.args[0]}\n\n{e.traceback_text}")
+        raise click.ClickException(f"{e.args[0]}; the sweep stopped (finished tasks stay cached). This is a defect "
+                                   f"of the code, not of the variant: please report it with the traceback in "
+                                   f"{where}") from None
+    (Path(out) / "task_failure.txt").unlink(missing_ok=True)  # an earlier run's, now mended
     unused = (f" (the cache's {len(res.other_digests)} other folder(s) hold results of other settings or "
               "code, not used)") if res.other_digests and not res.cached else ""
     bar.close(f"{len(variants)} variants on {be.name}: {res.computed} method results computed, "

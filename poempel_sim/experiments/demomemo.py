@@ -59,9 +59,11 @@ class DemonstrationMemo:
 
         Raises
         ------
-        DemonstrationError, ValueError
-            As the collection did, with the same message.
+        DemonstrationError, SetupRefused
+            As the collection did, with the same message (any other error is not kept: it
+            propagates with its traceback).
         """
+        from poempel_sim.scene import SetupRefused
         key = json.dumps([str(config), int(n), rng.bit_generator.state, fn_identity(run_fn), fn_identity(target_fn),
                           repr(params), float(duration_s), max_attempts, fn_identity(operator_cls)],
                          sort_keys=True, default=str)
@@ -71,7 +73,7 @@ class DemonstrationMemo:
             try:
                 demos = collect_demonstrations(config, n, rng, run_fn, target_fn, params, duration_s,
                                                max_attempts, seeds, operator_cls)
-            except (DemonstrationError, ValueError) as e:  # deterministic too: keep it, to fail again
+            except (DemonstrationError, SetupRefused) as e:  # properties of the setup: keep, to fail again
                 error = e
             hit = self._entries[key] = (demos, seeds, rng.bit_generator.state, error)
             self.collected += 1

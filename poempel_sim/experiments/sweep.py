@@ -45,6 +45,7 @@ import hashlib
 import json
 import os
 import re
+import traceback
 from dataclasses import asdict, dataclass, field
 from itertools import product
 from pathlib import Path
@@ -61,7 +62,7 @@ from .pool import stream_jobs
 from .hyper import HYPER, MethodHyperParams
 from .methods import METHODS
 from .metrics import BASELINES, bar_text, cell, error_ratios, ratio_cells, summarize
-from .operator import OperatorParams
+from .operator import DemonstrationError, OperatorParams
 from .protocol import EXPERIMENT_TITLES, design, run_experiment
 from .sources import code_version, fn_identity
 from .table import atomic_write_json, atomic_write_text, render_markdown
@@ -255,9 +256,19 @@ def task_work(task: dict, share: int = 1) -> float:
     return len(d.test) * s.n_exec * n_methods + sum(n for _, n in d.train) / share
 
 
+class TaskFailed(RuntimeError):
+    """A sweep task raised an error that no variant explains (a defect): ``args`` are the one-line
+    message naming the task and the error, and the worker's traceback (text)."""
+
+    @property
+    def traceback_text(self) -> str:
+        return self.args[1] if len(self.args) > 1 else ""
+
+
 def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
     """One (variant, experiment, seed) for some methods; runs in a worker. Returns rows per method."""
     from poempel_sim.episode_types import SimulationDiverged
+    from poempel_sim.scene import SetupRefused
     s: SweepSettings = task["settings"]
     contenders = []
     for c in task.get("contenders", ()):
@@ -277,12 +288,20 @@ def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
                              demo_memo=demo_memo)
     except ContenderError:
         raise  # the user's method is broken: stop the sweep, cache nothing for this task
-    except (RuntimeError, ValueError, SimulationDiverged) as e:
+    except (DemonstrationError, SetupRefused, SimulationDiverged) as e:
         # the operator could not produce the demonstrations in 3n attempts (not seated, or
-        # diverged) or the scene refused a setup: the task has no executions; the reason is kept
-        # in the cache (a diverged execution is a recorded failure, metrics.run_execution)
+        # diverged) or the scene refused a setup: properties of the variant, so the task has no
+        # executions and the reason is kept in the cache (a diverged execution is a recorded
+        # failure, metrics.run_execution)
         return {**head, "rows": {m: [] for m in [*task["methods"], *(c.name for c in contenders)]},
                 "demo_success": [], "demos_discarded": 0, "error": str(e).splitlines()[0]}
+    except Exception as e:
+        # anything else is a defect of the code, not of the variant: caching it as "no executions"
+        # hid a sweep whose every task failed (session 30), so stop the sweep instead
+        t = head["task"]
+        first = (str(e).strip().splitlines() or [""])[0][:300]
+        raise TaskFailed(f"task {t['variant']} {t['experiment']} seed {t['seed']} failed with "
+                         f"{type(e).__name__}: {first}", traceback.format_exc()) from None
     return {**head, "rows": run.rows, "demo_success": run.extras["demo_success"],
             "demos_discarded": run.extras.get("demos_discarded", 0),
             "executions_reused": run.extras.get("executions_reused", {})}
