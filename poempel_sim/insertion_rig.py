@@ -137,6 +137,59 @@ class InsertionTrace:
     wall_s: float = 0.0
 
 
+class RigDrive:
+    """The rig's push, shared by the snap-fit and the power-plug rigs: the drive starts at
+    ``q0_m``, is commanded along a ramp at ``speed_m_s`` to ``stop_m``, holds there ``hold_s``, is
+    released (actuator group 1 disabled) and the plug settles ``settle_s``.
+
+    Iterate :meth:`steps` for one ``mj_step`` each; :meth:`socket_force_n` is then the push the
+    socket takes along its axis, N.
+
+    Attributes
+    ----------
+    n_steps, released_at : int
+        Steps of the whole programme, and the step at which the drive is released.
+    weight_z_n : float, N
+        The socket mount's weight along its ``+z`` axis: the world's hold on the socket carries it
+        too, so it is added back to the sensor's reading.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, q0_m: float, stop_m: float, *,
+                 speed_m_s: float, hold_s: float, settle_s: float, timestep_s: float):
+        self.model, self.data = model, data
+        self.q0_m, self.stop_m, self.speed_m_s, self.timestep_s = q0_m, stop_m, speed_m_s, timestep_s
+        self.drive_q = model.jnt_qposadr[model.joint("drive").id]
+        self._act = model.actuator("drive").id
+        self._force_adr = model.sensor("socket_force").adr[0]
+        mount = model.body("socket_mount").id
+        data.qpos[self.drive_q] = q0_m
+        data.ctrl[self._act] = q0_m
+        mujoco.mj_forward(model, data)
+        z_axis = data.xmat[mount].reshape(3, 3)[:, 2]
+        self.weight_z_n = float(model.body_subtreemass[mount] * (model.opt.gravity @ z_axis))
+        self._n_ramp = int(math.ceil((stop_m - q0_m) / speed_m_s / timestep_s))
+        self.released_at = self._n_ramp + int(round(hold_s / timestep_s))
+        self.n_steps = self.released_at + int(round(settle_s / timestep_s))
+
+    def steps(self):
+        """Yield each step's index after stepping; RuntimeError (one line) when the simulation diverges."""
+        model, data = self.model, self.data
+        for i in range(self.n_steps):
+            if i < self._n_ramp:
+                data.ctrl[self._act] = min(self.q0_m + self.speed_m_s * (i + 1) * self.timestep_s, self.stop_m)
+            elif i == self.released_at:
+                model.opt.disableactuator = 1 << 1  # release the drive (actuator group 1)
+            mujoco.mj_step(model, data)
+            if not np.isfinite(data.qacc).all() or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+                raise RuntimeError(f"simulation diverged at t = {data.time:.3f} s")
+            yield i
+
+    def socket_force_n(self) -> float:
+        """The push on the socket along its axis now, N: the world holds the socket against it, so
+        the sensor's +z is the push along -z, plus the mount's own weight."""
+        return float(self.data.sensordata[self._force_adr + 2] + self.weight_z_n)
+
+
 def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = SPEED_M_S,
                   target_groove: int | None = None, hold_s: float = 0.05, settle_s: float = SETTLE_S,
                   plug: PlugParams = PlugParams(), socket: SocketParams = SocketParams(),
@@ -155,41 +208,22 @@ def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = S
     d_stop = cfg.groove_depths_mm[g] * 1e-3
     tip = ep.plug_profile(cfg, plug).segments[-1][1]
     q0 = -(tip + START_GAP_M)
-    drive_q = model.jnt_qposadr[model.joint("drive").id]
     latch_q = np.array([model.jnt_qposadr[model.joint(j).id] for j in handles.latch_joints])
-    act = model.actuator("drive").id
-    sensor = model.sensor("socket_force")
-    s_adr = sensor.adr[0]
-    mount = model.body("socket_mount").id
-    data.qpos[drive_q] = q0
-    data.ctrl[act] = q0
-    mujoco.mj_forward(model, data)
-    z_axis = data.xmat[mount].reshape(3, 3)[:, 2]
-    weight_z = float(model.body_mass[mount] * (model.opt.gravity @ z_axis))
-    t_ramp = (d_stop - q0) / speed_m_s
-    n_ramp = int(math.ceil(t_ramp / timestep_s))
-    n_hold = int(round(hold_s / timestep_s))
-    n_settle = int(round(settle_s / timestep_s))
-    n = n_ramp + n_hold + n_settle
+    drive = RigDrive(model, data, q0, d_stop, speed_m_s=speed_m_s, hold_s=hold_s, settle_s=settle_s,
+                     timestep_s=timestep_s)
+    n = drive.n_steps
     t = np.empty(n); depth = np.empty(n); force = np.empty(n); fdrive = np.empty(n)
     lq = np.empty((n, len(latch_q)))
     det = sp.ClickDetector(cfg, phys.interference_m, timestep_s, socket=socket)
-    released = n_ramp + n_hold
-    for i in range(n):
-        if i < n_ramp:
-            data.ctrl[act] = min(q0 + speed_m_s * (i + 1) * timestep_s, d_stop)
-        elif i == released:
-            model.opt.disableactuator = 1 << 1  # release the drive (actuator group 1)
-        mujoco.mj_step(model, data)
+    act = model.actuator("drive").id
+    for i in drive.steps():
         t[i] = data.time
-        depth[i] = data.qpos[drive_q]
-        # The world holds the socket against the push: sensor +z = push along -z, plus own weight.
-        force[i] = data.sensordata[s_adr + 2] + weight_z
+        depth[i] = data.qpos[drive.drive_q]
+        force[i] = drive.socket_force_n()
         fdrive[i] = data.actuator_force[act]
         lq[i] = data.qpos[latch_q]
         det.update(t[i], lq[i], depth[i])
-        if not np.isfinite(data.qacc).all() or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            raise RuntimeError(f"simulation diverged at t = {data.time:.3f} s")
+    released = drive.released_at
     return InsertionTrace(cfg, horizontal, t, depth, force, fdrive, lq, released, det.events, phys,
                           time.perf_counter() - wall)
 

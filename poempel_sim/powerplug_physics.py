@@ -46,7 +46,7 @@ from poempel_cad.config import Config
 from poempel_cad.powerplug_params import EuroplugParams, SocketInsertParams
 
 from .insertion_rig import (CARRIAGE_MASS_KG, DRIVE_ARMATURE_KG, DRIVE_KP_N_PER_M, LATERAL_ARMATURE_KG,
-                            LATERAL_K_N_PER_M, SPEED_M_S, add_socket_mount)
+                            LATERAL_K_N_PER_M, SPEED_M_S, RigDrive, add_socket_mount)
 from .snapfit_physics import configure_options as snapfit_configure_options
 from .snapfit_physics import contact_classes
 
@@ -491,36 +491,18 @@ def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = S
     model = spec.compile()
     compensate_contact_softness(model, sh, phys, plug_body="plug")
     data = mujoco.MjData(model)
-    q0 = -START_GAP_M
-    d_stop = full_depth_m(p) + OVERDRIVE_M
-    qd = model.jnt_qposadr[model.joint("drive").id]
     qs = np.array([model.jnt_qposadr[model.joint(j).id] for j in sh.contact_joints])
-    act = model.actuator("drive").id
-    s_adr = model.sensor("socket_force").adr[0]
-    mount = model.body("socket_mount").id
-    data.qpos[qd] = q0
-    data.ctrl[act] = q0
-    mujoco.mj_forward(model, data)
-    z_axis = data.xmat[mount].reshape(3, 3)[:, 2]
-    weight_z = float(model.body_subtreemass[mount] * (model.opt.gravity @ z_axis))
-    n_ramp = int(math.ceil((d_stop - q0) / speed_m_s / timestep_s))
-    n_hold, n_settle = int(round(hold_s / timestep_s)), int(round(settle_s / timestep_s))
-    n = n_ramp + n_hold + n_settle
+    drive = RigDrive(model, data, -START_GAP_M, full_depth_m(p) + OVERDRIVE_M, speed_m_s=speed_m_s, hold_s=hold_s,
+                     settle_s=settle_s, timestep_s=timestep_s)
+    n = drive.n_steps
     t, depth, force = np.empty(n), np.empty(n), np.empty(n)
     sq = np.empty((n, len(qs)))
-    released = n_ramp + n_hold
-    for i in range(n):
-        if i < n_ramp:
-            data.ctrl[act] = min(q0 + speed_m_s * (i + 1) * timestep_s, d_stop)
-        elif i == released:
-            model.opt.disableactuator = 1 << 1
-        mujoco.mj_step(model, data)
+    for i in drive.steps():
         t[i] = data.time
         depth[i] = insertion_depth_m(model, data, p=p)
-        force[i] = data.sensordata[s_adr + 2] + weight_z
+        force[i] = drive.socket_force_n()
         sq[i] = data.qpos[qs]
-        if not np.isfinite(data.qacc).all() or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            raise RuntimeError(f"simulation diverged at t = {data.time:.3f} s")
+    released = drive.released_at
     return PowerplugTrace(cfg, horizontal, t, depth, force, sq, released, phys, time.perf_counter() - wall)
 
 
