@@ -317,9 +317,8 @@ def evaluate_cmd(spec, workers, scheduler, out, model, seeds, n_exec, n_demos, c
     except TaskFailed as e:
         bar.close()
         where = atomic_write_text(Path(out) / "task_failure.txt", f"{e.args[0]}\n\n{e.traceback_text}")
-        raise click.ClickException(f"{e.args[0]}; the sweep stopped (finished tasks stay cached). This is a defect "
-                                   f"of the code, not of the variant: please report it with the traceback in "
-                                   f"{where}") from None
+        raise click.ClickException(f"{e.args[0]}; the sweep stopped (finished tasks stay cached, so run the same "
+                                   f"command again once it is mended); the traceback is in {where}") from None
     (Path(out) / "task_failure.txt").unlink(missing_ok=True)  # an earlier run's, now mended
     unused = (f" (the cache's {len(res.other_digests)} other folder(s) hold results of other settings or "
               "code, not used)") if res.other_digests and not res.cached else ""

@@ -257,8 +257,9 @@ def task_work(task: dict, share: int = 1) -> float:
 
 
 class TaskFailed(RuntimeError):
-    """A sweep task raised an error that no variant explains (a defect): ``args`` are the one-line
-    message naming the task and the error, and the worker's traceback (text)."""
+    """A sweep task raised an error that is not a property of its variant (a defect of the code, a
+    failed mesh decomposition): ``args`` are the one-line message naming the task and the error,
+    and the worker's traceback (text)."""
 
     @property
     def traceback_text(self) -> str:
@@ -296,8 +297,8 @@ def run_task(task: dict, demo_memo: DemonstrationMemo | None = None) -> dict:
         return {**head, "rows": {m: [] for m in [*task["methods"], *(c.name for c in contenders)]},
                 "demo_success": [], "demos_discarded": 0, "error": str(e).splitlines()[0]}
     except Exception as e:
-        # anything else is a defect of the code, not of the variant: caching it as "no executions"
-        # hid a sweep whose every task failed (session 30), so stop the sweep instead
+        # anything else (a defect of the code, a failed mesh decomposition) is not a property of the
+        # variant: caching it as "no executions" hid a sweep whose every task failed (session 30)
         t = head["task"]
         first = (str(e).strip().splitlines() or [""])[0][:300]
         raise TaskFailed(f"task {t['variant']} {t['experiment']} seed {t['seed']} failed with "
