@@ -19,7 +19,8 @@ STOP_AT = "POEMPEL_TEST_STOP_AT"
 
 
 class Stopped(Exception):
-    """Stands for an interrupt: not one of the errors a sweep task records as a failed setup."""
+    """Stands for an error that stops the sweep: not one of the errors a sweep task records as a
+    failed setup, so the sweep raises it as :class:`~poempel_sim.experiments.sweep.TaskFailed`."""
 
 
 def _emit_then_fail(job, emit):
@@ -62,7 +63,7 @@ def _stop_at_d60077(tmp_path, monkeypatch, variants, workers):
     """Run the force sweep of ``variants`` (CIC) until D60077's task stops it; returns the settings."""
     kw = dict(seeds=(0,), experiments=("force",), methods=("CIC",), settings=SMALL, workers=workers)
     monkeypatch.setenv(STOP_AT, "D60077")  # D60077 is only a test setup, so its task is the one that stops
-    with pytest.raises(Stopped, match="stopped at D60077"):
+    with pytest.raises(S.TaskFailed, match="task D60077 force seed 0 failed with Stopped: stopped at D60077"):
         S.run_sweep(variants, tmp_path, _stopping_episode, toy_socket_target, **kw)
     monkeypatch.delenv(STOP_AT)
     digest = SMALL.digest(_stopping_episode, toy_socket_target)
