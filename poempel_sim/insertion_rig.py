@@ -149,6 +149,8 @@ class RigDrive:
     ----------
     n_steps, released_at : int
         Steps of the whole programme, and the step at which the drive is released.
+    drive_q, act : int
+        The drive joint's qpos address and the drive actuator's id.
     weight_z_n : float, N
         The socket mount's weight along its ``+z`` axis: the world's hold on the socket carries it
         too, so it is added back to the sensor's reading.
@@ -159,11 +161,11 @@ class RigDrive:
         self.model, self.data = model, data
         self.q0_m, self.stop_m, self.speed_m_s, self.timestep_s = q0_m, stop_m, speed_m_s, timestep_s
         self.drive_q = model.jnt_qposadr[model.joint("drive").id]
-        self._act = model.actuator("drive").id
+        self.act = model.actuator("drive").id
         self._force_adr = model.sensor("socket_force").adr[0]
         mount = model.body("socket_mount").id
         data.qpos[self.drive_q] = q0_m
-        data.ctrl[self._act] = q0_m
+        data.ctrl[self.act] = q0_m
         mujoco.mj_forward(model, data)
         z_axis = data.xmat[mount].reshape(3, 3)[:, 2]
         self.weight_z_n = float(model.body_subtreemass[mount] * (model.opt.gravity @ z_axis))
@@ -176,7 +178,7 @@ class RigDrive:
         model, data = self.model, self.data
         for i in range(self.n_steps):
             if i < self._n_ramp:
-                data.ctrl[self._act] = min(self.q0_m + self.speed_m_s * (i + 1) * self.timestep_s, self.stop_m)
+                data.ctrl[self.act] = min(self.q0_m + self.speed_m_s * (i + 1) * self.timestep_s, self.stop_m)
             elif i == self.released_at:
                 model.opt.disableactuator = 1 << 1  # release the drive (actuator group 1)
             mujoco.mj_step(model, data)
@@ -215,12 +217,11 @@ def run_insertion(cfg: Config, *, horizontal: bool = False, speed_m_s: float = S
     t = np.empty(n); depth = np.empty(n); force = np.empty(n); fdrive = np.empty(n)
     lq = np.empty((n, len(latch_q)))
     det = sp.ClickDetector(cfg, phys.interference_m, timestep_s, socket=socket)
-    act = model.actuator("drive").id
     for i in drive.steps():
         t[i] = data.time
         depth[i] = data.qpos[drive.drive_q]
         force[i] = drive.socket_force_n()
-        fdrive[i] = data.actuator_force[act]
+        fdrive[i] = data.actuator_force[drive.act]
         lq[i] = data.qpos[latch_q]
         det.update(t[i], lq[i], depth[i])
     released = drive.released_at
