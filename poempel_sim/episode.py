@@ -145,7 +145,7 @@ def _start_q(code: str, decomposer: str, controller: str, start_pos_m: tuple) ->
                           q0=q_home, q_ref=q_home, max_iters=400)
     except ValueError as e:
         raise S.SetupRefused(f"configuration {code}: start pose {np.round(np.asarray(start_pos_m) * 1e3, 1)} mm "
-                         f"is out of reach ({e})") from None
+                             f"is out of reach ({e})") from None
 
 
 def _quat_of_mat(mat9, out) -> np.ndarray:

@@ -873,7 +873,7 @@ def _check_clear(model, data, q, cfg: Config, what: str) -> None:
     if worst is not None:
         n1, n2 = model.geom(worst[1]).name or f"geom {worst[1]}", model.geom(worst[2]).name or f"geom {worst[2]}"
         raise SetupRefused(f"configuration {cfg.code} is refused: at the {what} {n1} collides with {n2} "
-                         f"({-worst[0] * 1e3:.1f} mm overlap)")
+                           f"({-worst[0] * 1e3:.1f} mm overlap)")
 
 
 def build_scene(config: str | Config, decomposer: str = "exact", *, controller: str = "cartesian",
